@@ -1,0 +1,143 @@
+"""Start locations: farthest-point sampling over interior cells, stored beside the map.
+
+Every method runs from the same start locations. For a map file ``maps/NAME.csv`` they are
+read from ``maps/NAME.starts.csv`` when that file exists (one ``x_m,y_m`` line per start,
+after a header line, each the centre of an interior cell); otherwise they are computed by
+:func:`farthest_point_starts` with seed 0.
+
+Sampling: candidates are the cells of the largest 8-connected interior component that are
+at least ``min_clearance_m`` from any occupied cell (all cells of the component if none
+are). The first start is drawn from the candidates with the seed; each next one is the
+candidate with the largest shortest-path distance (8-connected, through interior cells) to
+the starts chosen so far, ties going to the smallest row-major index.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+from skimage.graph import MCP_Geometric
+from skimage.measure import label
+
+from darepro.errors import MapFileError, StartLocationError
+from darepro.world.mapfile import write_text_atomic
+from darepro.world.truth import World
+
+N_STARTS = 10
+"""Start locations per environment (paper, Section VI)."""
+
+
+def starts_path_for(map_path: str | Path) -> Path:
+    """Return the start-location file that belongs to a map file (``NAME.starts.csv``)."""
+    p = Path(map_path)
+    return p.with_name(p.stem + ".starts.csv")
+
+
+def farthest_point_starts(
+    world: World, n: int = N_STARTS, seed: int = 0, min_clearance_m: float = 0.5
+) -> NDArray[np.int64]:
+    """Sample ``n`` start cells spread over the interior (see the module docstring).
+
+    Parameters
+    ----------
+    world : World
+    n : int
+        Number of starts.
+    seed : int
+        Seed of the first start.
+    min_clearance_m : float
+        Preferred minimum distance of a start from walls, metres.
+
+    Returns
+    -------
+    ndarray of shape (n, 2), int64
+        Cells ``(row, col)``.
+
+    """
+    labels = label(world.interior, connectivity=2)
+    if labels.max() == 0:
+        raise StartLocationError(f"{world.walls.name}: the map has no interior to start in")
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    comp = labels == int(np.argmax(sizes))
+    clear = ndimage.distance_transform_edt(~world.occupied) * world.frame.cell_size
+    cand = comp & (clear >= min_clearance_m)
+    if not cand.any():
+        cand = comp
+    cand_idx = np.flatnonzero(cand.ravel())
+    if n > cand_idx.size:
+        raise StartLocationError(
+            f"{world.walls.name}: asked for {n} start locations but the interior has only "
+            f"{cand_idx.size} candidate cells"
+        )
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x57A27]))
+    w = world.frame.shape[1]
+    chosen = [int(cand_idx[rng.integers(cand_idx.size)])]
+    costs = np.where(comp, 1.0, np.inf)
+    for _ in range(1, n):
+        mcp = MCP_Geometric(costs)
+        dist, _ = mcp.find_costs([(c // w, c % w) for c in chosen])
+        d = dist.ravel()[cand_idx]
+        d[~np.isfinite(d)] = -1.0
+        chosen.append(int(cand_idx[int(np.argmax(d))]))
+    flat = np.array(chosen, dtype=np.int64)
+    return np.stack([flat // w, flat % w], axis=1)
+
+
+def write_starts(path: str | Path, world: World, cells: NDArray[np.int64]) -> None:
+    """Write start cells as their centres, ``x_m,y_m`` per line after a header."""
+    xy = world.frame.center_of(cells)
+    lines = ["x_m,y_m"] + [f"{x!r},{y!r}" for x, y in xy.tolist()]
+    write_text_atomic(path, "\n".join(lines) + "\n")
+
+
+def read_starts(path: str | Path, world: World) -> NDArray[np.int64]:
+    """Read a start-location file and return its cells, each checked to be interior.
+
+    Raises
+    ------
+    MapFileError
+        For a malformed line (naming file and line).
+    StartLocationError
+        For a start that is not a free interior cell of ``world``.
+
+    """
+    p = Path(path)
+    try:
+        lines = p.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise MapFileError(str(p), None, f"cannot read start locations: {exc.strerror}") from exc
+    cells = []
+    for lineno, raw in enumerate(lines, start=1):
+        line = raw.strip()
+        if not line or line.startswith("#") or (lineno == 1 and line.startswith("x")):
+            continue
+        parts = line.split(",")
+        if len(parts) != 2:
+            raise MapFileError(str(p), lineno, f"expected x_m,y_m, got {line!r}")
+        try:
+            xy = [float(v) for v in parts]
+        except ValueError:
+            raise MapFileError(
+                str(p), lineno, f"expected two numbers x_m,y_m, got {line!r}"
+            ) from None
+        if not all(np.isfinite(xy)):
+            raise MapFileError(str(p), lineno, f"start location is not finite: {line!r}")
+        r, c = (int(v) for v in world.frame.cell_of(xy))
+        cell = world.check_start((r, c), what=f"start on {p}:{lineno}")
+        cells.append(cell)
+    if not cells:
+        raise MapFileError(str(p), None, "no start locations in file")
+    return np.array(cells, dtype=np.int64)
+
+
+def start_cells(world: World, map_path: str | Path | None) -> NDArray[np.int64]:
+    """Return the start cells of a map: from its starts file if present, else sampled."""
+    if map_path is not None:
+        sp = starts_path_for(map_path)
+        if sp.exists():
+            return read_starts(sp, world)
+    return farthest_point_starts(world)

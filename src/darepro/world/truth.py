@@ -1,0 +1,291 @@
+"""The ground truth: a map's walls rasterised into occupied and interior cells.
+
+A cell is *occupied* iff its closed square touches a wall (intersects a segment); all other
+cells are free. The *interior* is the free space enclosed by walls: the 8-connected free
+components that do not touch the grid border (a margin of free cells surrounds the walls'
+bounding box, so the outside is one such component). Start locations must be interior.
+
+"Touches" is decided with a tolerance of :data:`TOUCH_EPS_M` (one nanometre): a square
+grown by it that meets a wall counts as touching. The robot's mapping certifies free cells
+with a larger margin, so a cell the map calls free is free here too, whatever the rounding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from skimage.measure import label
+
+from darepro.config import GridConfig
+from darepro.errors import StartLocationError
+from darepro.grid import GridFrame
+from darepro.world.mapfile import WallMap
+
+TOUCH_EPS_M = 1e-9
+"""Tolerance, metres, within which a wall counts as touching a cell."""
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentIndex:
+    """Uniform bucket grid over the map: for each bucket, the walls within sensor range.
+
+    A lidar scan from any point of bucket ``b`` only needs the segments
+    ``items[starts[b]:starts[b + 1]]``, so its cost does not grow with the map.
+
+    Parameters
+    ----------
+    segments : ndarray of shape (N, 4), float64
+        All wall segments, metres.
+    origin_xy : tuple of float
+        Lower-left corner of bucket ``(0, 0)``, metres.
+    bucket_m : float
+        Side of a bucket, metres.
+    shape : tuple of int
+        ``(rows, cols)`` of buckets.
+    starts : ndarray of shape (rows * cols + 1,), int64
+        CSR offsets into ``items``.
+    items : ndarray of shape (K,), int64
+        Segment indices.
+    reach_m : float
+        Every segment within this distance of a bucket is listed for it.
+
+    """
+
+    segments: NDArray[np.float64]
+    origin_xy: tuple[float, float]
+    bucket_m: float
+    shape: tuple[int, int]
+    starts: NDArray[np.int64]
+    items: NDArray[np.int64]
+    reach_m: float
+
+    def candidates(self, x: float, y: float) -> NDArray[np.int64]:
+        """Return indices of segments that may lie within ``reach_m`` of point ``(x, y)``."""
+        col = int(math.floor((x - self.origin_xy[0]) / self.bucket_m))
+        row = int(math.floor((y - self.origin_xy[1]) / self.bucket_m))
+        if not (0 <= row < self.shape[0] and 0 <= col < self.shape[1]):
+            return np.arange(len(self.segments), dtype=np.int64)
+        b = row * self.shape[1] + col
+        return self.items[self.starts[b] : self.starts[b + 1]]
+
+
+def build_segment_index(
+    segments: NDArray[np.float64], frame: GridFrame, reach_m: float, bucket_m: float = 1.0
+) -> SegmentIndex:
+    """Build the :class:`SegmentIndex` of ``segments`` over ``frame`` (shapely STRtree)."""
+    x0, x1, y0, y1 = frame.extent_xy
+    cols = max(1, math.ceil((x1 - x0) / bucket_m))
+    rows = max(1, math.ceil((y1 - y0) / bucket_m))
+    bx = x0 + np.arange(cols) * bucket_m
+    by = y0 + np.arange(rows) * bucket_m
+    gx, gy = np.meshgrid(bx, by)  # (rows, cols)
+    boxes = shapely.box(gx.ravel(), gy.ravel(), gx.ravel() + bucket_m, gy.ravel() + bucket_m)
+    lines = shapely.linestrings(segments.reshape(-1, 2, 2))
+    tree = shapely.STRtree(lines)
+    pairs = tree.query(boxes, predicate="dwithin", distance=reach_m)
+    bucket_ids, seg_ids = pairs[0], pairs[1]
+    order = np.lexsort((seg_ids, bucket_ids))
+    bucket_ids, seg_ids = bucket_ids[order], seg_ids[order]
+    counts = np.bincount(bucket_ids, minlength=rows * cols)
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return SegmentIndex(
+        segments=segments,
+        origin_xy=(float(x0), float(y0)),
+        bucket_m=bucket_m,
+        shape=(rows, cols),
+        starts=starts,
+        items=seg_ids.astype(np.int64),
+        reach_m=reach_m,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """A map's walls and their ground-truth raster.
+
+    Parameters
+    ----------
+    walls : WallMap
+        The wall segments, metres.
+    frame : GridFrame
+        Placement of the raster.
+    occupied : ndarray of shape (H, W), bool
+        True where the cell's closed square touches a wall.
+    interior : ndarray of shape (H, W), bool
+        True for free cells enclosed by walls.
+    index : SegmentIndex
+        Walls near each point, for the lidar.
+
+    """
+
+    walls: WallMap
+    frame: GridFrame
+    occupied: NDArray[np.bool_]
+    interior: NDArray[np.bool_]
+    index: SegmentIndex
+
+    @property
+    def interior_area_m2(self) -> float:
+        """Area of the interior, square metres."""
+        return float(self.interior.sum()) * self.frame.cell_area
+
+    def check_start(self, cell: tuple[int, int], what: str = "start") -> tuple[int, int]:
+        """Return ``cell`` if it is an interior cell, else raise :class:`StartLocationError`."""
+        r, c = int(cell[0]), int(cell[1])
+        x, y = self.frame.center_of((r, c)).tolist()
+        if not bool(self.frame.contains((r, c))):
+            raise StartLocationError(
+                f"{what} cell ({r}, {c}) at x={x:.3f}, y={y:.3f} m is outside the grid of "
+                f"{self.walls.name} (shape {self.frame.shape}); expected an interior cell"
+            )
+        if self.occupied[r, c]:
+            raise StartLocationError(
+                f"{what} cell ({r}, {c}) at x={x:.3f}, y={y:.3f} m touches a wall of "
+                f"{self.walls.name}; expected a free interior cell"
+            )
+        if not self.interior[r, c]:
+            raise StartLocationError(
+                f"{what} cell ({r}, {c}) at x={x:.3f}, y={y:.3f} m is outside the walls of "
+                f"{self.walls.name}; expected a free interior cell"
+            )
+        return (r, c)
+
+
+def frame_for(walls: WallMap, grid: GridConfig) -> GridFrame:
+    """Return the grid frame covering the walls' bounding box plus ``grid.margin_m``.
+
+    The origin is snapped to a multiple of the cell size, and at least one cell of margin
+    is kept so that the outside of the walls is connected around them.
+    """
+    s = grid.cell_size_m
+    xmin, ymin, xmax, ymax = walls.bbox
+    margin = max(grid.margin_m, s)
+    x0 = math.floor((xmin - margin) / s) * s
+    y0 = math.floor((ymin - margin) / s) * s
+    cols = math.ceil((xmax + margin - x0) / s)
+    rows = math.ceil((ymax + margin - y0) / s)
+    return GridFrame((x0, y0), s, (rows, cols))
+
+
+def build_world(
+    walls: WallMap, grid: GridConfig, reach_m: float, frame: GridFrame | None = None
+) -> World:
+    """Rasterise ``walls`` into a :class:`World`.
+
+    Parameters
+    ----------
+    walls : WallMap
+    grid : GridConfig
+        Cell size and margin.
+    reach_m : float
+        Sensor range the segment index must cover, metres.
+    frame : GridFrame, optional
+        Rasterise on this frame instead of the walls' own (prediction environments share
+        the frame of the true environment).
+
+    """
+    if frame is None:
+        frame = frame_for(walls, grid)
+    occupied = rasterize_segments(walls.segments, frame)
+    interior = interior_mask(occupied)
+    index = build_segment_index(walls.segments, frame, reach_m)
+    occupied.setflags(write=False)
+    interior.setflags(write=False)
+    return World(walls=walls, frame=frame, occupied=occupied, interior=interior, index=index)
+
+
+def interior_mask(occupied: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Return free cells that are not 8-connected to the grid border.
+
+    Parameters
+    ----------
+    occupied : ndarray of shape (H, W), bool
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+
+    Examples
+    --------
+    >>> occ = np.zeros((5, 5), bool); occ[1, 1:4] = occ[3, 1:4] = occ[1:4, 1] = occ[1:4, 3] = True
+    >>> interior_mask(occ).astype(int)[1:4, 1:4].tolist()
+    [[0, 0, 0], [0, 1, 0], [0, 0, 0]]
+
+    """
+    labels = label(~occupied, connectivity=2)
+    border = np.unique(np.concatenate([labels[0, :], labels[-1, :], labels[:, 0], labels[:, -1]]))
+    return (labels > 0) & ~np.isin(labels, border)
+
+
+def rasterize_segments(segments: NDArray[np.float64], frame: GridFrame) -> NDArray[np.bool_]:
+    """Return the cells whose closed square touches any segment.
+
+    Parameters
+    ----------
+    segments : ndarray of shape (N, 4), float64
+        ``x0, y0, x1, y1``, metres.
+    frame : GridFrame
+
+    Returns
+    -------
+    ndarray of shape frame.shape, bool
+        True where the cell's square, grown by :data:`TOUCH_EPS_M`, meets a segment.
+
+    Examples
+    --------
+    A segment along the grid line x = 1 touches the cells on both sides of it:
+
+    >>> f = GridFrame((0.0, 0.0), 1.0, (2, 3))
+    >>> rasterize_segments(np.array([[1.0, 0.2, 1.0, 0.8]]), f).astype(int).tolist()
+    [[1, 1, 0], [0, 0, 0]]
+
+    """
+    out = np.zeros(frame.shape, dtype=np.bool_)
+    seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
+    _rasterize_kernel(
+        seg,
+        frame.origin_xy[0],
+        frame.origin_xy[1],
+        frame.cell_size,
+        TOUCH_EPS_M / frame.cell_size,
+        out,
+    )
+    return out
+
+
+@numba.njit(cache=True)
+def _rasterize_kernel(
+    seg: NDArray[np.float64], ox: float, oy: float, s: float, e: float, out: NDArray[np.bool_]
+) -> None:  # pragma: no cover - compiled
+    rows, cols = out.shape
+    for k in range(seg.shape[0]):
+        u0 = (seg[k, 0] - ox) / s
+        v0 = (seg[k, 1] - oy) / s
+        u1 = (seg[k, 2] - ox) / s
+        v1 = (seg[k, 3] - oy) / s
+        umin = min(u0, u1)
+        umax = max(u0, u1)
+        c_lo = max(0, int(math.floor(umin - e)) - 1)
+        c_hi = min(cols - 1, int(math.floor(umax + e)) + 1)
+        for c in range(c_lo, c_hi + 1):
+            a = max(umin, c - e)
+            b = min(umax, c + 1 + e)
+            if a > b:
+                continue
+            if u1 == u0:
+                vlo = min(v0, v1)
+                vhi = max(v0, v1)
+            else:
+                va = v0 + (a - u0) * (v1 - v0) / (u1 - u0)
+                vb = v0 + (b - u0) * (v1 - v0) / (u1 - u0)
+                vlo = min(va, vb)
+                vhi = max(va, vb)
+            r_lo = max(0, int(math.ceil(vlo - 1 - e)))
+            r_hi = min(rows - 1, int(math.floor(vhi + e)))
+            for r in range(r_lo, r_hi + 1):
+                out[r, c] = True
