@@ -1,0 +1,161 @@
+"""Plain reference implementations of darepro's compiled kernels, for the tests.
+
+Each function computes the same thing as a kernel, the slow and obvious way, with shapely
+geometry or scikit-image: rasterisation by box-segment intersection, the lidar by clipping
+walls to each beam's sector polygon, free-cell certification by intersecting each cell with
+each sector, and path lengths by scikit-image's minimum-cost path. They are far too slow for
+episodes and are not used by them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+import shapely.ops
+from numpy.typing import NDArray
+from skimage.graph import MCP_Geometric
+
+from darepro.grid import FREE, OCCUPIED, GridFrame
+from darepro.sim.lidar import Scan
+from darepro.sim.mapping import GROW_M, HIT_EPS_M, SLACK_M, Footprint, patch_radius
+from darepro.world.truth import TOUCH_EPS_M
+
+
+def rasterize_reference(segments: NDArray[np.float64], frame: GridFrame) -> NDArray[np.bool_]:
+    """Occupied cells by shapely: the cell's closed square grown by TOUCH_EPS_M meets a wall."""
+    out = np.zeros(frame.shape, dtype=bool)
+    s = frame.cell_size
+    lines = shapely.linestrings(np.asarray(segments).reshape(-1, 2, 2))
+    tree = shapely.STRtree(lines)
+    rr, cc = np.mgrid[0 : frame.shape[0], 0 : frame.shape[1]]
+    x0 = frame.origin_xy[0] + cc.ravel() * s - TOUCH_EPS_M
+    y0 = frame.origin_xy[1] + rr.ravel() * s - TOUCH_EPS_M
+    boxes = shapely.box(x0, y0, x0 + s + 2 * TOUCH_EPS_M, y0 + s + 2 * TOUCH_EPS_M)
+    hits = tree.query(boxes, predicate="intersects")
+    out.ravel()[np.unique(hits[0])] = True
+    return out
+
+
+def _sector(ox: float, oy: float, a: float, b: float, radius: float) -> shapely.Polygon:
+    """Return the closed sector between angles a < b (b - a < pi) as a polygon to `radius`.
+
+    The far edge is an arc approximated from outside, so the polygon contains the true
+    sector up to `radius`.
+    """
+    k = max(2, math.ceil((b - a) / 0.01))
+    angles = np.linspace(a, b, k + 1)
+    r = radius / math.cos((b - a) / (2 * k))
+    pts = [(ox, oy)] + [(ox + r * math.cos(t), oy + r * math.sin(t)) for t in angles]
+    return shapely.Polygon(pts)
+
+
+def scan_reference(
+    segments: NDArray[np.float64],
+    origin_xy: NDArray[np.float64],
+    theta0: float,
+    n: int,
+    max_range: float,
+) -> Scan:
+    """Scan by clipping every wall to every beam's sector polygon (shapely)."""
+    ox, oy = float(origin_xy[0]), float(origin_xy[1])
+    delta = 2 * math.pi / n
+    lines = shapely.linestrings(np.asarray(segments).reshape(-1, 2, 2))
+    origin = shapely.Point(ox, oy)
+    ranges = np.full(n, max_range)
+    hit = np.zeros(n, dtype=bool)
+    hit_xy = np.full((n, 2), np.nan)
+    near = lines[shapely.distance(lines, origin) < max_range]
+    for j in range(n):
+        a = theta0 + (j - 0.5) * delta
+        sec = _sector(ox, oy, a, a + delta, 2 * max_range)
+        parts = shapely.intersection(near, sec)
+        parts = parts[~shapely.is_empty(parts)]
+        if len(parts) == 0:
+            continue
+        d = shapely.distance(parts, origin)
+        k = int(np.argmin(d))
+        if d[k] < max_range:
+            ranges[j] = d[k]
+            hit[j] = True
+            p = shapely.ops.nearest_points(origin, parts[k])[1]
+            hit_xy[j] = (p.x, p.y)
+    return Scan(np.array([ox, oy]), theta0, ranges, hit, hit_xy, max_range)
+
+
+def footprint_reference(scan: Scan, frame: GridFrame) -> Footprint:
+    """Certification by intersecting each grown cell square with each beam sector (shapely).
+
+    A cell is free iff, for every sector the grown square meets, the farthest vertex of the
+    intersection polygon is closer than the sector's range minus SLACK_M; occupied iff it
+    contains a hit point. Same rule as :func:`darepro.sim.mapping.footprint`.
+    """
+    p = patch_radius(frame, scan.max_range)
+    rc = frame.cell_of(scan.origin_xy)
+    row0, col0 = int(rc[0]) - p, int(rc[1]) - p
+    patch = np.zeros((2 * p + 1, 2 * p + 1), dtype=np.uint8)
+    ox, oy = scan.origin_xy
+    n = scan.n_rays
+    delta = 2 * math.pi / n
+    sectors = [
+        _sector(
+            ox,
+            oy,
+            scan.theta0 + (j - 0.5) * delta,
+            scan.theta0 + (j + 0.5) * delta,
+            3 * scan.max_range,
+        )
+        for j in range(n)
+    ]
+    tree = shapely.STRtree(sectors)
+    s = frame.cell_size
+    g = GROW_M
+    for i in range(patch.shape[0]):
+        for k in range(patch.shape[1]):
+            r, c = row0 + i, col0 + k
+            if not (0 <= r < frame.shape[0] and 0 <= c < frame.shape[1]):
+                continue
+            x0 = frame.origin_xy[0] + c * s - g
+            y0 = frame.origin_xy[1] + r * s - g
+            sq = shapely.box(x0, y0, x0 + s + 2 * g, y0 + s + 2 * g)
+            corners = np.array(sq.exterior.coords)
+            if np.max(np.hypot(corners[:, 0] - ox, corners[:, 1] - oy)) + SLACK_M >= scan.max_range:
+                continue
+            ok = True
+            for j in tree.query(sq, predicate="intersects"):
+                inter = shapely.intersection(sq, sectors[j])
+                if inter.is_empty:
+                    continue
+                xy = np.asarray(shapely.get_coordinates(inter))
+                m = float(np.max(np.hypot(xy[:, 0] - ox, xy[:, 1] - oy)))
+                if not m + SLACK_M < scan.ranges[j]:
+                    ok = False
+                    break
+            if ok:
+                patch[i, k] = FREE
+    e = HIT_EPS_M
+    for j in np.flatnonzero(scan.hit):
+        hx, hy = scan.hit_xy[j]
+        for c in range(
+            math.floor((hx - frame.origin_xy[0] - e) / s),
+            math.floor((hx - frame.origin_xy[0] + e) / s) + 1,
+        ):
+            for r in range(
+                math.floor((hy - frame.origin_xy[1] - e) / s),
+                math.floor((hy - frame.origin_xy[1] + e) / s) + 1,
+            ):
+                i, k = r - row0, c - col0
+                if 0 <= i < patch.shape[0] and 0 <= k < patch.shape[1]:
+                    patch[i, k] = OCCUPIED
+    return Footprint(patch, row0, col0)
+
+
+def path_lengths_reference(
+    passable: NDArray[np.bool_], source: tuple[int, int]
+) -> NDArray[np.float64]:
+    """Shortest 8-connected path lengths (cells) from ``source`` by scikit-image's MCP."""
+    costs = np.where(passable, 1.0, np.inf)
+    mcp = MCP_Geometric(costs, fully_connected=True)
+    dist, _ = mcp.find_costs([source])
+    return np.asarray(dist)

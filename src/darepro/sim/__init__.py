@@ -1,0 +1,1 @@
+"""The robot's side: lidar, conservative mapping, frontiers, paths, planners, episodes."""

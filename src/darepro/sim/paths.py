@@ -1,0 +1,376 @@
+"""Shortest 8-connected paths through known free cells, with the paper's tie-breaking.
+
+Paths step between 8-adjacent free cells; an orthogonal step is one cell long and a
+diagonal step sqrt(2) cells (paper, Section V-B). Among equally short paths the one that
+keeps most distance from walls is chosen. Exactly:
+
+1. **Length** first: ``n_orth + sqrt(2) * n_diag``. Step counts are kept as integers, so
+   equal lengths compare equal exactly and different lengths never tie by rounding.
+2. **Wall penalty** second: the sum, over every cell the path enters, of
+   ``round(16 * (K - min(clearance, K)))``, where ``clearance`` is the Euclidean distance
+   (cells) from the cell to the nearest cell that is not known free, and ``K`` is
+   :attr:`~darepro.config.PathConfig.clearance_cap_cells`. Integer sums, so exact.
+3. **Settle order** last: the search (Dijkstra's algorithm on the pair above) pops cells in
+   increasing ``(length, penalty, row-major index)``; a cell keeps the first predecessor that
+   reached it with its final ``(length, penalty)``; neighbours are relaxed in the order of
+   :data:`~darepro.grid.NEIGHBOURS_8`.
+
+In a corridor wide enough, rule 2 keeps the path on the centre line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from darepro.grid import FREE, NEIGHBOURS_8, SQRT2
+
+PENALTY_SCALE = 16
+"""Wall penalty resolution: 1/16 cell of clearance."""
+
+
+def clearance(grid: NDArray[np.uint8], cap: int) -> NDArray[np.float64]:
+    """Return each cell's Euclidean distance (cells) to the nearest cell not known free.
+
+    Parameters
+    ----------
+    grid : ndarray of shape (H, W), uint8
+        The robot's map.
+    cap : int
+        Values are clipped to ``cap``; 0 for non-free cells.
+
+    Returns
+    -------
+    ndarray of shape (H, W), float64
+
+    Examples
+    --------
+    >>> g = np.full((1, 7), 1, np.uint8); g[0, 0] = g[0, 6] = 0
+    >>> clearance(g, 8).tolist()
+    [[0.0, 1.0, 2.0, 3.0, 2.0, 1.0, 0.0]]
+
+    """
+    free = grid == FREE
+    if not free.any():
+        return np.zeros(grid.shape, dtype=np.float64)
+    if free.all():
+        return np.full(grid.shape, float(cap), dtype=np.float64)
+    d = ndimage.distance_transform_edt(free)
+    return np.minimum(d, cap)
+
+
+def wall_penalty(clear: NDArray[np.float64], cap: int) -> NDArray[np.int64]:
+    """Return the integer per-cell wall penalty ``round(16 * (cap - clearance))``."""
+    return np.rint(PENALTY_SCALE * (cap - np.minimum(clear, cap))).astype(np.int64)
+
+
+def update_penalty(
+    penalty: NDArray[np.int64], grid: NDArray[np.uint8], box: tuple[int, int, int, int], cap: int
+) -> None:
+    """Recompute, in place, the wall penalty of cells whose clearance a change may affect.
+
+    Parameters
+    ----------
+    penalty : ndarray of shape (H, W), int64
+        Modified in place.
+    grid : ndarray of shape (H, W), uint8
+    box : tuple of int
+        ``(r0, r1, c0, c1)``, half-open bounds of the cells that changed.
+    cap : int
+        Clearance cap, cells.
+
+    """
+    h, w = grid.shape
+    r0, r1, c0, c1 = box
+    k = cap + 1
+    # Cells within `cap` of the change may see a new nearest obstacle; obstacles farther
+    # than `cap` from those cells do not matter, so a margin of 2 * cap is enough.
+    wr0, wr1 = max(0, r0 - k), min(h, r1 + k)
+    wc0, wc1 = max(0, c0 - k), min(w, c1 + k)
+    er0, er1 = max(0, wr0 - k), min(h, wr1 + k)
+    ec0, ec1 = max(0, wc0 - k), min(w, wc1 + k)
+    sub = grid[er0:er1, ec0:ec1] == FREE
+    # The outside of the grid is not an obstacle, as in `clearance`; every obstacle within
+    # `cap` of the recomputed cells lies inside the extended box.
+    if sub.all():
+        d = np.full(sub.shape, float(cap))
+    else:
+        d = np.minimum(ndimage.distance_transform_edt(sub), cap)
+    inner = d[wr0 - er0 : wr1 - er0, wc0 - ec0 : wc1 - ec0]
+    penalty[wr0:wr1, wc0:wc1] = np.rint(PENALTY_SCALE * (cap - inner)).astype(np.int64)
+
+
+@dataclass(eq=False)
+class SearchResult:
+    """Cells settled by one search from ``source``, in settle order.
+
+    Lengths are in cells; multiply by the cell size for metres. Only cells in ``settled``
+    have valid lengths and predecessors.
+    """
+
+    source: int
+    settled: NDArray[np.int64]
+    n_orth: NDArray[np.int32]
+    n_diag: NDArray[np.int32]
+    penalty: NDArray[np.int64]
+    pred: NDArray[np.int64]
+    width: int
+    targets_found: NDArray[np.int64]
+
+    def length(self, idx: NDArray[np.int64] | int) -> NDArray[np.float64]:
+        """Return path lengths (cells) to settled flat indices."""
+        i = np.asarray(idx, dtype=np.int64)
+        return self.n_orth[i].astype(np.float64) + SQRT2 * self.n_diag[i].astype(np.float64)
+
+    def path_to(self, idx: int) -> NDArray[np.int64]:
+        """Return the cells ``(row, col)`` from the source to settled cell ``idx``, shape (K, 2)."""
+        out = [int(idx)]
+        while out[-1] != self.source:
+            out.append(int(self.pred[out[-1]]))
+        flat = np.array(out[::-1], dtype=np.int64)
+        return np.stack([flat // self.width, flat % self.width], axis=1)
+
+
+class PathSearch:
+    """Dijkstra searches on one grid size, reusing work arrays between searches.
+
+    Each search costs time in proportion to the cells it settles, not to the grid, because
+    arrays are stamped rather than cleared. Results of a search stay valid until the next.
+    """
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        self.shape = shape
+        n = shape[0] * shape[1]
+        self._n_orth = np.zeros(n, dtype=np.int32)
+        self._n_diag = np.zeros(n, dtype=np.int32)
+        self._pen = np.zeros(n, dtype=np.int64)
+        self._pred = np.full(n, -1, dtype=np.int64)
+        self._seen = np.zeros(n, dtype=np.int64)
+        self._done = np.zeros(n, dtype=np.int64)
+        self._settled = np.zeros(n, dtype=np.int64)
+        cap = 8 * n + 16
+        self._hk1 = np.zeros(cap, dtype=np.float64)
+        self._hk2 = np.zeros(cap, dtype=np.int64)
+        self._hk3 = np.zeros(cap, dtype=np.int64)
+        self._stamp = 0
+
+    def search(
+        self,
+        source: tuple[int, int],
+        passable: NDArray[np.bool_],
+        penalty: NDArray[np.int64],
+        targets: NDArray[np.bool_] | None = None,
+        stop_after: int = 0,
+        max_length: float = math.inf,
+    ) -> SearchResult:
+        """Run Dijkstra's algorithm from ``source`` over ``passable`` cells.
+
+        Parameters
+        ----------
+        source : tuple of int
+            ``(row, col)``; must be passable.
+        passable : ndarray of shape (H, W), bool
+            Cells the path may enter (known free).
+        penalty : ndarray of shape (H, W), int64
+            Wall penalty of entering each cell (:func:`wall_penalty`).
+        targets : ndarray of shape (H, W), bool, optional
+            Cells whose settling is counted.
+        stop_after : int
+            Stop once this many targets are settled (0: never stop early).
+        max_length : float
+            Stop before settling a cell farther than this, cells.
+
+        Returns
+        -------
+        SearchResult
+
+        """
+        h, w = self.shape
+        self._stamp += 1
+        tgt = targets.ravel() if targets is not None else np.zeros(0, dtype=np.bool_)
+        src = source[0] * w + source[1]
+        n_settled, _ = _dijkstra_kernel(
+            passable.ravel(),
+            penalty.ravel(),
+            tgt,
+            h,
+            w,
+            src,
+            stop_after,
+            max_length,
+            self._stamp,
+            self._n_orth,
+            self._n_diag,
+            self._pen,
+            self._pred,
+            self._seen,
+            self._done,
+            self._settled,
+            self._hk1,
+            self._hk2,
+            self._hk3,
+            NEIGHBOURS_8,
+        )
+        settled = self._settled[:n_settled].copy()
+        found = settled[tgt[settled]] if targets is not None else np.zeros(0, dtype=np.int64)
+        return SearchResult(
+            source=src,
+            settled=settled,
+            n_orth=self._n_orth,
+            n_diag=self._n_diag,
+            penalty=self._pen,
+            pred=self._pred,
+            width=w,
+            targets_found=found,
+        )
+
+
+@numba.njit(cache=True, inline="always")
+def _less(a1: float, a2: int, a3: int, b1: float, b2: int, b3: int) -> bool:  # pragma: no cover
+    if a1 != b1:
+        return a1 < b1
+    if a2 != b2:
+        return a2 < b2
+    return a3 < b3
+
+
+@numba.njit(cache=True)
+def _heap_push(
+    hk1: NDArray[np.float64],
+    hk2: NDArray[np.int64],
+    hk3: NDArray[np.int64],
+    size: int,
+    k1: float,
+    k2: int,
+    k3: int,
+) -> int:  # pragma: no cover - compiled
+    i = size
+    hk1[i] = k1
+    hk2[i] = k2
+    hk3[i] = k3
+    while i > 0:
+        p = (i - 1) >> 1
+        if _less(hk1[i], hk2[i], hk3[i], hk1[p], hk2[p], hk3[p]):
+            hk1[i], hk1[p] = hk1[p], hk1[i]
+            hk2[i], hk2[p] = hk2[p], hk2[i]
+            hk3[i], hk3[p] = hk3[p], hk3[i]
+            i = p
+        else:
+            break
+    return size + 1
+
+
+@numba.njit(cache=True)
+def _heap_pop(
+    hk1: NDArray[np.float64], hk2: NDArray[np.int64], hk3: NDArray[np.int64], size: int
+) -> int:  # pragma: no cover - compiled
+    """Remove the root (caller reads it first); return the new size."""
+    size -= 1
+    hk1[0] = hk1[size]
+    hk2[0] = hk2[size]
+    hk3[0] = hk3[size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        m = left
+        right = left + 1
+        if right < size and _less(
+            hk1[right], hk2[right], hk3[right], hk1[left], hk2[left], hk3[left]
+        ):
+            m = right
+        if _less(hk1[m], hk2[m], hk3[m], hk1[i], hk2[i], hk3[i]):
+            hk1[i], hk1[m] = hk1[m], hk1[i]
+            hk2[i], hk2[m] = hk2[m], hk2[i]
+            hk3[i], hk3[m] = hk3[m], hk3[i]
+            i = m
+        else:
+            break
+    return size
+
+
+@numba.njit(cache=True)
+def _dijkstra_kernel(
+    passable: NDArray[np.bool_],
+    penalty: NDArray[np.int64],
+    targets: NDArray[np.bool_],
+    h: int,
+    w: int,
+    src: int,
+    stop_after: int,
+    max_length: float,
+    stamp: int,
+    n_orth: NDArray[np.int32],
+    n_diag: NDArray[np.int32],
+    pen: NDArray[np.int64],
+    pred: NDArray[np.int64],
+    seen: NDArray[np.int64],
+    done: NDArray[np.int64],
+    settled: NDArray[np.int64],
+    hk1: NDArray[np.float64],
+    hk2: NDArray[np.int64],
+    hk3: NDArray[np.int64],
+    nbr: NDArray[np.int64],
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    sqrt2 = math.sqrt(2.0)
+    use_targets = targets.shape[0] > 0
+    n_orth[src] = 0
+    n_diag[src] = 0
+    pen[src] = 0
+    pred[src] = src
+    seen[src] = stamp
+    size = _heap_push(hk1, hk2, hk3, 0, 0.0, 0, src)
+    n_settled = 0
+    n_found = 0
+    while size > 0:
+        d = hk1[0]
+        p = hk2[0]
+        u = hk3[0]
+        size = _heap_pop(hk1, hk2, hk3, size)
+        if done[u] == stamp:
+            continue
+        # Stale entry: a better label was pushed later.
+        du = n_orth[u] + sqrt2 * n_diag[u]
+        if d != du or p != pen[u]:
+            continue
+        if d > max_length:
+            break
+        done[u] = stamp
+        settled[n_settled] = u
+        n_settled += 1
+        if use_targets and targets[u]:
+            n_found += 1
+            if stop_after > 0 and n_found >= stop_after:
+                break
+        ur = u // w
+        uc = u - ur * w
+        for k in range(8):
+            vr = ur + nbr[k, 0]
+            vc = uc + nbr[k, 1]
+            if vr < 0 or vr >= h or vc < 0 or vc >= w:
+                continue
+            v = vr * w + vc
+            if not passable[v] or done[v] == stamp:
+                continue
+            diag = k >= 4
+            a = n_orth[u] + (0 if diag else 1)
+            b = n_diag[u] + (1 if diag else 0)
+            dv = a + sqrt2 * b
+            pv = pen[u] + penalty[v]
+            if seen[v] == stamp:
+                old = n_orth[v] + sqrt2 * n_diag[v]
+                if not (dv < old or (dv == old and pv < pen[v])):
+                    continue
+            seen[v] = stamp
+            n_orth[v] = a
+            n_diag[v] = b
+            pen[v] = pv
+            pred[v] = u
+            size = _heap_push(hk1, hk2, hk3, size, dv, pv, v)
+    return n_settled, n_found

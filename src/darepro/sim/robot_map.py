@@ -1,0 +1,168 @@
+"""The robot's map: occupancy grid plus the layers derived from it, kept in step.
+
+:class:`RobotMap` owns the occupancy grid (paper: the map M), the unobservable-cell layer,
+the frontier layer and the wall penalty used to break path ties. Its only mutator,
+:meth:`RobotMap.observe`, integrates one scan and updates the derived layers locally, in
+the box the scan changed, so a step costs the same on a small map as on a large one.
+Planners receive the map read-only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from darepro.grid import FREE, OCCUPIED, UNKNOWN
+from darepro.sim.frontiers import frontier_mask, update_frontiers
+from darepro.sim.mapping import Footprint
+from darepro.sim.paths import clearance, update_penalty, wall_penalty
+
+
+@dataclass(frozen=True)
+class MapUpdate:
+    """What one scan changed.
+
+    Parameters
+    ----------
+    new_free, new_occupied : ndarray of shape (K, 2), int64
+        Cells ``(row, col)`` that turned free / occupied.
+    new_unobservable : int
+        Unknown cells newly marked unobservable.
+
+    """
+
+    new_free: NDArray[np.int64]
+    new_occupied: NDArray[np.int64]
+    new_unobservable: int
+
+    @property
+    def n_new_known(self) -> int:
+        """Cells that turned from unknown to known."""
+        return int(self.new_free.shape[0] + self.new_occupied.shape[0])
+
+
+class RobotMap:
+    """Occupancy grid of the robot with frontier, unobservable and wall-penalty layers.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        ``(rows, cols)`` of the grid (the world's frame).
+    clearance_cap : int
+        Clearance cap of the wall penalty, cells (see :mod:`darepro.sim.paths`).
+
+    Attributes
+    ----------
+    grid : ndarray of shape (H, W), uint8
+        ``UNKNOWN`` / ``FREE`` / ``OCCUPIED``.
+    unobservable : ndarray of shape (H, W), bool
+        Unknown cells that stopped counting for frontiers.
+    frontier : ndarray of shape (H, W), bool
+    penalty : ndarray of shape (H, W), int64
+    n_frontier : int
+        Number of frontier cells.
+
+    """
+
+    def __init__(self, shape: tuple[int, int], clearance_cap: int) -> None:
+        self.grid = np.zeros(shape, dtype=np.uint8)
+        self.unobservable = np.zeros(shape, dtype=np.bool_)
+        self.frontier = np.zeros(shape, dtype=np.bool_)
+        self.clearance_cap = clearance_cap
+        self.penalty = wall_penalty(clearance(self.grid, clearance_cap), clearance_cap)
+        self.n_frontier = 0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)``."""
+        return (int(self.grid.shape[0]), int(self.grid.shape[1]))
+
+    def mark_free(self, cell: tuple[int, int]) -> None:
+        """Mark one unknown cell free (the start cell, which the robot stands in)."""
+        r, c = cell
+        if self.grid[r, c] == UNKNOWN:
+            self.grid[r, c] = FREE
+            self._refresh((r, r + 1, c, c + 1), free_changed=True)
+
+    def observe(self, fp: Footprint, robot: tuple[int, int]) -> MapUpdate:
+        """Integrate a scan's footprint taken at cell ``robot``; update derived layers.
+
+        Only unknown cells change. Afterwards, unknown cells among the robot's 8 neighbours
+        are marked unobservable (see :mod:`darepro.sim.frontiers`).
+
+        Returns
+        -------
+        MapUpdate
+
+        """
+        h, w = self.shape
+        p = fp.patch
+        r0, c0 = max(fp.row0, 0), max(fp.col0, 0)
+        r1, c1 = min(fp.row0 + p.shape[0], h), min(fp.col0 + p.shape[1], w)
+        sub = self.grid[r0:r1, c0:c1]
+        ps = p[r0 - fp.row0 : r1 - fp.row0, c0 - fp.col0 : c1 - fp.col0]
+        unknown = sub == UNKNOWN
+        new_free = unknown & (ps == FREE)
+        new_occ = unknown & (ps == OCCUPIED)
+        sub[new_free] = FREE
+        sub[new_occ] = OCCUPIED
+        fr, fc = np.nonzero(new_free)
+        orr, occ = np.nonzero(new_occ)
+        free_cells = np.stack([fr + r0, fc + c0], axis=1).astype(np.int64)
+        occ_cells = np.stack([orr + r0, occ + c0], axis=1).astype(np.int64)
+
+        rr, rc = robot
+        nr0, nr1 = max(rr - 1, 0), min(rr + 2, h)
+        nc0, nc1 = max(rc - 1, 0), min(rc + 2, w)
+        nb = self.grid[nr0:nr1, nc0:nc1] == UNKNOWN
+        nb &= ~self.unobservable[nr0:nr1, nc0:nc1]
+        n_unobs = int(nb.sum())
+        self.unobservable[nr0:nr1, nc0:nc1] |= nb
+
+        changed = np.concatenate([free_cells, occ_cells], axis=0)
+        boxes = []
+        if len(changed):
+            boxes.append(
+                (
+                    int(changed[:, 0].min()),
+                    int(changed[:, 0].max()) + 1,
+                    int(changed[:, 1].min()),
+                    int(changed[:, 1].max()) + 1,
+                )
+            )
+        if n_unobs:
+            boxes.append((nr0, nr1, nc0, nc1))
+        if boxes:
+            box = (
+                min(b[0] for b in boxes),
+                max(b[1] for b in boxes),
+                min(b[2] for b in boxes),
+                max(b[3] for b in boxes),
+            )
+            self.n_frontier += update_frontiers(self.frontier, self.grid, self.unobservable, box)
+        if len(free_cells):
+            fb = (
+                int(free_cells[:, 0].min()),
+                int(free_cells[:, 0].max()) + 1,
+                int(free_cells[:, 1].min()),
+                int(free_cells[:, 1].max()) + 1,
+            )
+            update_penalty(self.penalty, self.grid, fb, self.clearance_cap)
+        return MapUpdate(free_cells, occ_cells, n_unobs)
+
+    def _refresh(self, box: tuple[int, int, int, int], free_changed: bool) -> None:
+        self.n_frontier += update_frontiers(self.frontier, self.grid, self.unobservable, box)
+        if free_changed:
+            update_penalty(self.penalty, self.grid, box, self.clearance_cap)
+
+    def check_consistent(self) -> None:
+        """Raise ``RuntimeError`` if a derived layer drifted from the grid (used by tests)."""
+        if not np.array_equal(self.frontier, frontier_mask(self.grid, self.unobservable)):
+            raise RuntimeError("frontier layer out of step with the grid")
+        if int(self.frontier.sum()) != self.n_frontier:
+            raise RuntimeError("frontier count out of step with the frontier layer")
+        full = wall_penalty(clearance(self.grid, self.clearance_cap), self.clearance_cap)
+        if not np.array_equal(full, self.penalty):
+            raise RuntimeError("wall penalty out of step with the grid")

@@ -1,0 +1,97 @@
+import math
+
+import numpy as np
+import pytest
+
+from darepro.grid import FREE, OCCUPIED, UNKNOWN
+from darepro.reference import path_lengths_reference
+from darepro.sim.paths import PathSearch, clearance, update_penalty, wall_penalty
+
+
+def _random_grid(rng, shape=(40, 50), p_free=0.75):
+    g = np.where(rng.random(shape) < p_free, FREE, OCCUPIED).astype(np.uint8)
+    g[rng.random(shape) < 0.05] = UNKNOWN
+    return g
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_lengths_match_scikit_image_mcp(seed):
+    rng = np.random.default_rng(seed)
+    g = _random_grid(rng)
+    free = np.argwhere(g == FREE)
+    src = tuple(free[rng.integers(len(free))])
+    pen = wall_penalty(clearance(g, 8), 8)
+    res = PathSearch(g.shape).search(src, g == FREE, pen)
+    ref = path_lengths_reference(g == FREE, src).ravel()
+    assert np.isfinite(ref).sum() == len(res.settled)
+    np.testing.assert_allclose(res.length(res.settled), ref[res.settled], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_paths_are_shortest_connected_and_free(seed):
+    rng = np.random.default_rng(100 + seed)
+    g = _random_grid(rng)
+    free = np.argwhere(g == FREE)
+    src = tuple(free[0])
+    pen = wall_penalty(clearance(g, 8), 8)
+    ps = PathSearch(g.shape)
+    res = ps.search(src, g == FREE, pen)
+    for idx in res.settled[:: max(1, len(res.settled) // 20)]:
+        path = res.path_to(int(idx))
+        assert tuple(path[0]) == src
+        steps = np.abs(np.diff(path, axis=0))
+        assert np.all(steps.max(axis=1) == 1)
+        assert np.all(g[path[:, 0], path[:, 1]] == FREE)
+        length = np.sum(np.where(steps.sum(axis=1) == 2, math.sqrt(2), 1.0))
+        assert length == pytest.approx(float(res.length(idx)), abs=1e-9)
+
+
+def test_wide_corridor_path_runs_down_the_middle():
+    # 13 free rows between walls; start and goal near opposite walls, 80 columns apart.
+    g = np.full((15, 100), FREE, np.uint8)
+    g[0, :] = g[-1, :] = OCCUPIED
+    pen = wall_penalty(clearance(g, 8), 8)
+    res = PathSearch(g.shape).search((1, 5), g == FREE, pen)
+    goal = 13 * 100 + 85
+    path = res.path_to(goal)
+    assert res.length(goal) == pytest.approx(80 - 12 + 12 * math.sqrt(2))  # still shortest
+    middle = path[(path[:, 1] >= 20) & (path[:, 1] <= 70)]
+    assert np.all(middle[:, 0] == 7)  # the centre row, 6 cells from either wall
+
+
+def test_ties_are_broken_the_same_way_every_time():
+    rng = np.random.default_rng(7)
+    g = _random_grid(rng, p_free=0.9)
+    pen = wall_penalty(clearance(g, 8), 8)
+    src = tuple(np.argwhere(g == FREE)[0])
+    a = PathSearch(g.shape).search(src, g == FREE, pen)
+    ps = PathSearch(g.shape)
+    ps.search(tuple(np.argwhere(g == FREE)[-1]), g == FREE, pen)  # reuse of work arrays
+    b = ps.search(src, g == FREE, pen)
+    assert np.array_equal(a.settled, b.settled)
+    assert np.array_equal(a.pred[a.settled], b.pred[b.settled])
+
+
+def test_stop_after_first_target_and_max_length():
+    g = np.full((5, 30), FREE, np.uint8)
+    targets = np.zeros_like(g, bool)
+    targets[2, 10] = targets[2, 20] = True
+    pen = wall_penalty(clearance(g, 8), 8)
+    ps = PathSearch(g.shape)
+    res = ps.search((2, 0), g == FREE, pen, targets, stop_after=1)
+    assert res.targets_found.tolist() == [2 * 30 + 10]
+    res = ps.search((2, 0), g == FREE, pen, max_length=5.0)
+    assert res.length(res.settled).max() <= 5.0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_local_penalty_update_equals_full_recompute(seed):
+    rng = np.random.default_rng(seed)
+    g = _random_grid(rng, shape=(60, 70), p_free=0.6)
+    pen = wall_penalty(clearance(g, 8), 8)
+    for _ in range(5):
+        r0, c0 = rng.integers(0, 55), rng.integers(0, 65)
+        r1, c1 = r0 + rng.integers(1, 6), c0 + rng.integers(1, 6)
+        g[r0:r1, c0:c1] = rng.choice([FREE, OCCUPIED], size=(r1 - r0, c1 - c0))
+        update_penalty(pen, g, (r0, r1, c0, c1), 8)
+        assert np.array_equal(pen, wall_penalty(clearance(g, 8), 8))
