@@ -1,0 +1,1 @@
+"""Analysis of result files: aggregation, statistics, tables, figures, claim checks."""

@@ -1,0 +1,143 @@
+"""``darepro episode``: run one exploration episode and write ``result.json``."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from darepro.config import load_episode_config
+from darepro.errors import ConfigError
+from darepro.results import result_document, write_result
+from darepro.sim.episode import Episode, StepRecord
+from darepro.sim.planners import get_planner
+from darepro.world import load_world
+from darepro.world.starts import start_cells
+from darepro.world.truth import World
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``episode`` subcommand."""
+    p = sub.add_parser(
+        "episode",
+        help="run one exploration episode",
+        description="Run one episode of a planner on a map; write OUT/result.json.",
+    )
+    p.add_argument(
+        "--map", required=True, type=Path, help="wall-segment CSV file (x0,y0,x1,y1 per line)"
+    )
+    p.add_argument(
+        "--planner", help="planner name (see 'darepro planners'); default: the config's, else nf"
+    )
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--start",
+        type=int,
+        default=None,
+        metavar="K",
+        help="index of the start location (from NAME.starts.csv beside the map, else "
+        "farthest-point sampled); default 0",
+    )
+    where.add_argument(
+        "--start-at",
+        metavar="X,Y",
+        help="start in the cell containing this point, metres (map coordinates); "
+        "write --start-at=X,Y when X is negative",
+    )
+    p.add_argument(
+        "--seed", type=int, default=None, help="episode seed (first lidar ray angle); default 0"
+    )
+    p.add_argument("--config", type=Path, help="episode config YAML (see README)")
+    p.add_argument("--max-steps", type=int, default=None, help="step budget")
+    p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _parse_xy(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ConfigError(
+            f"--start-at: expected X,Y in metres (for example 3.5,2.0), got {text!r}"
+        ) from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"--start-at: expected finite X,Y in metres, got {text!r}")
+    return x, y
+
+
+def resolve_start(
+    world: World, map_path: Path, start: int | None, start_at: str | None
+) -> tuple[tuple[int, int], int | None]:
+    """Return the start cell and its index (None for ``--start-at``), validated."""
+    if start_at is not None:
+        x, y = _parse_xy(start_at)
+        cell = tuple(int(v) for v in world.frame.cell_of((x, y)))
+        return world.check_start((cell[0], cell[1]), what=f"--start-at {x},{y}:"), None
+    k = 0 if start is None else start
+    cells = start_cells(world, map_path)
+    if not 0 <= k < len(cells):
+        raise ConfigError(
+            f"--start: {k} is out of range; expected 0 <= K < {len(cells)} for {map_path}"
+        )
+    return (int(cells[k][0]), int(cells[k][1])), k
+
+
+class Progress:
+    """Progress bar over the interior area known (an observer of the episode).
+
+    Redrawn at most twice a second on a terminal and every 30 s into a log file.
+    """
+
+    def __init__(self, world: World, disable: bool) -> None:
+        self.bar = tqdm(
+            total=round(world.interior_area_m2),
+            unit="m²",
+            desc="exploring",
+            disable=disable,
+            mininterval=0.5 if sys.stderr.isatty() else 30.0,
+            dynamic_ncols=True,
+        )
+
+    def __call__(self, rec: StepRecord) -> None:
+        """Advance the bar to the coverage of ``rec``."""
+        total = self.bar.total or 0
+        done = min(round(rec.coverage_m2), total)
+        if rec.decision is not None or rec.termination:
+            self.bar.set_postfix_str(f"step={rec.step} d={rec.distance_m:.0f}m", refresh=False)
+        self.bar.update(done - self.bar.n)
+        if rec.termination:
+            self.bar.close()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the episode."""
+    if args.planner is not None:
+        get_planner(args.planner)  # an unknown name fails here, listing the valid ones
+    config = load_episode_config(
+        args.config,
+        seed=args.seed,
+        max_steps=args.max_steps,
+        planner={"name": args.planner} if args.planner is not None else None,
+    )
+    world = load_world(args.map, config)
+    start, k = resolve_start(world, args.map, args.start, args.start_at)
+    episode = Episode(world, start, config)
+    progress = Progress(world, disable=args.quiet)
+    for rec in episode.run():
+        progress(rec)
+    assert episode.result is not None
+    res = episode.result
+    write_result(args.out / "result.json", result_document(res, world, start, config, k))
+    print(
+        f"{config.planner.name} on {args.map} from "
+        f"{f'start {k}' if k is not None else f'{args.start_at}'}: "
+        f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}"
+    )
+    return 0

@@ -1,0 +1,83 @@
+"""Episode result files: ``result.json``, written atomically, read back by the analysis.
+
+A result file holds the metrics of one episode (``d_T_m``, ``steps``, ``plans``,
+``termination``), its curves c(d) and f(d), the time per phase, and everything needed to
+rerun it: the map file and its digest, the start cell and position, and the full
+configuration. Everything but ``timings_s`` is deterministic: the same inputs give the same
+file, byte for byte, once ``timings_s`` is removed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from darepro import __version__
+from darepro.config import EpisodeConfig, to_mapping
+from darepro.sim.episode import EpisodeResult
+from darepro.world.mapfile import write_text_atomic
+from darepro.world.truth import World
+
+RESULT_FORMAT = 1
+
+
+def result_document(
+    result: EpisodeResult,
+    world: World,
+    start: tuple[int, int],
+    config: EpisodeConfig,
+    start_index: int | None = None,
+    prediction_map: str | None = None,
+) -> dict[str, Any]:
+    """Return the plain-data document of one episode (see the module docstring)."""
+    x, y = world.frame.center_of(start).tolist()
+    return {
+        "format": RESULT_FORMAT,
+        "darepro_version": __version__,
+        "d_T_m": result.d_T_m,
+        "steps": result.steps,
+        "plans": result.plans,
+        "termination": result.termination,
+        "fallbacks": result.fallbacks,
+        "known_interior_fraction": result.known_interior_fraction,
+        "map": {
+            "path": world.walls.name,
+            "sha256": world.walls.digest(),
+            "segments": len(world.walls),
+            "interior_area_m2": world.interior_area_m2,
+            "prediction_map": prediction_map,
+        },
+        "start": {"index": start_index, "cell": [start[0], start[1]], "xy_m": [x, y]},
+        "config": to_mapping(config),
+        "curves": {
+            "distance_m": result.distance_m.tolist(),
+            "coverage_m2": result.coverage_m2.tolist(),
+            "frontier_cells": result.frontier_cells.tolist(),
+        },
+        "extra": result.extra,
+        "timings_s": result.timings_s,
+    }
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return "inf" if obj > 0 else ("-inf" if obj < 0 else "nan")
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def write_result(path: str | Path, document: dict[str, Any]) -> None:
+    """Write a result document as JSON, atomically (never a half-written file)."""
+    write_text_atomic(path, json.dumps(_clean(document), indent=1, allow_nan=False) + "\n")
+
+
+def read_result(path: str | Path) -> dict[str, Any]:
+    """Read a result document."""
+    with open(path, encoding="utf-8") as fh:
+        doc: dict[str, Any] = json.load(fh)
+    return doc

@@ -1,0 +1,188 @@
+"""The planner contract: what a planner sees (:class:`PlanningContext`) and returns.
+
+A planner is a function ``plan(ctx) -> Decision | None`` (or ``plan(ctx, params)`` when it
+has parameters). It chooses a reachable frontier cell as the next goal and returns the path
+the robot will drive to it, or ``None`` when no reachable frontier is left, which ends the
+episode. It must not modify the map; it should be deterministic (same context, same
+decision). The episode checks every decision (:func:`check_decision`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from darepro.config import EpisodeConfig
+from darepro.errors import DareproError
+from darepro.grid import FREE, GridFrame
+from darepro.sim.paths import PathSearch, SearchResult
+from darepro.sim.robot_map import RobotMap
+
+if TYPE_CHECKING:
+    from darepro.sim.services import EpisodeServices
+
+
+class PlannerContractError(DareproError):
+    """A planner returned a decision that breaks the planner contract."""
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """A planner's choice.
+
+    Parameters
+    ----------
+    goal : tuple of int
+        The chosen frontier cell ``(row, col)``.
+    path : ndarray of shape (K, 2), int64
+        Cells from the robot's cell (first) to the goal (last), 8-connected, all known free.
+    score : float
+        The chosen goal's utility under the planner's rule (larger is better).
+    candidates : ndarray of shape (M, 2), int64
+        Frontier cells the planner scored (for recordings); may be empty.
+    candidate_scores : ndarray of shape (M,), float64
+        Their utilities, same rule as ``score``.
+    fallback : bool
+        True when the planner fell back to the nearest frontier outside its local window.
+    info : dict
+        Extra per-decision numbers worth logging (for example the goal's gain).
+
+    """
+
+    goal: tuple[int, int]
+    path: NDArray[np.int64]
+    score: float
+    candidates: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    candidate_scores: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0, np.float64))
+    fallback: bool = False
+    info: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def path_length_cells(self) -> float:
+        """Length of the path in cells (1 per orthogonal, sqrt(2) per diagonal step)."""
+        if len(self.path) < 2:
+            return 0.0
+        d = np.abs(np.diff(self.path, axis=0)).sum(axis=1)
+        return float(np.sum(np.where(d == 2, math.sqrt(2.0), 1.0)))
+
+
+@dataclass(eq=False)
+class PlanningContext:
+    """Everything a planner may read at one planning step.
+
+    Parameters
+    ----------
+    robot : tuple of int
+        The robot's cell ``(row, col)``.
+    robot_map : RobotMap
+        The robot's map; read only.
+    frame : GridFrame
+    config : EpisodeConfig
+    services : EpisodeServices
+        Episode-wide helpers: path search work arrays, predictions, gain caches.
+    step : int
+        Number of moves made so far.
+
+    """
+
+    robot: tuple[int, int]
+    robot_map: RobotMap
+    frame: GridFrame
+    config: EpisodeConfig
+    services: EpisodeServices
+    step: int
+    _cache: dict[Any, Any] = field(default_factory=dict)
+
+    @property
+    def search(self) -> PathSearch:
+        """The shared Dijkstra work arrays."""
+        return self.services.search
+
+    def search_from_robot(
+        self,
+        targets: NDArray[np.bool_] | None = None,
+        stop_after: int = 0,
+        max_length: float = math.inf,
+    ) -> SearchResult:
+        """Shortest paths from the robot through known free cells (see :mod:`~darepro.sim.paths`).
+
+        Parameters
+        ----------
+        targets : ndarray of shape (H, W), bool, optional
+            Defaults to the frontier cells.
+        stop_after : int
+            Stop once this many targets are settled (0: settle everything reachable).
+        max_length : float
+            Do not settle cells farther than this, cells.
+
+        """
+        m = self.robot_map
+        tgt = m.frontier if targets is None else targets
+        return self.search.search(
+            self.robot, m.grid == FREE, m.penalty, tgt, stop_after=stop_after, max_length=max_length
+        )
+
+    def decision_to(
+        self,
+        result: SearchResult,
+        goal_flat: int,
+        score: float,
+        candidates: NDArray[np.int64] | None = None,
+        candidate_scores: NDArray[np.float64] | None = None,
+        fallback: bool = False,
+        info: dict[str, float] | None = None,
+    ) -> Decision:
+        """Build the :class:`Decision` for settled cell ``goal_flat`` of ``result``."""
+        w = self.frame.shape[1]
+        return Decision(
+            goal=(int(goal_flat // w), int(goal_flat % w)),
+            path=result.path_to(int(goal_flat)),
+            score=float(score),
+            candidates=candidates if candidates is not None else np.zeros((0, 2), np.int64),
+            candidate_scores=(
+                candidate_scores if candidate_scores is not None else np.zeros(0, np.float64)
+            ),
+            fallback=fallback,
+            info=dict(info or {}),
+        )
+
+
+def check_decision(decision: Decision, ctx: PlanningContext, planner: str) -> None:
+    """Raise :class:`PlannerContractError` unless ``decision`` obeys the contract.
+
+    The goal must be a frontier cell; the path must start at the robot, end at the goal,
+    take 8-connected steps and stay on known free cells.
+    """
+    path = np.asarray(decision.path)
+    m = ctx.robot_map
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) < 2:
+        raise PlannerContractError(
+            f"planner {planner!r}: path must be a (K >= 2, 2) array of cells, "
+            f"got shape {path.shape}"
+        )
+    if tuple(int(v) for v in path[0]) != tuple(ctx.robot):
+        raise PlannerContractError(
+            f"planner {planner!r}: path starts at {tuple(path[0])}, not at the robot {ctx.robot}"
+        )
+    if tuple(int(v) for v in path[-1]) != tuple(decision.goal):
+        raise PlannerContractError(
+            f"planner {planner!r}: path ends at {tuple(path[-1])}, not at the goal {decision.goal}"
+        )
+    g = decision.goal
+    if not (0 <= g[0] < m.shape[0] and 0 <= g[1] < m.shape[1]) or not m.frontier[g]:
+        raise PlannerContractError(f"planner {planner!r}: goal {g} is not a frontier cell")
+    steps = np.abs(np.diff(path, axis=0))
+    if np.any(steps.max(axis=1) != 1):
+        raise PlannerContractError(f"planner {planner!r}: path is not 8-connected")
+    inside = (
+        (path[:, 0] >= 0)
+        & (path[:, 0] < m.shape[0])
+        & (path[:, 1] >= 0)
+        & (path[:, 1] < m.shape[1])
+    )
+    if not inside.all() or np.any(m.grid[path[:, 0], path[:, 1]] != FREE):
+        raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")

@@ -1,0 +1,43 @@
+"""Episode-wide helpers that planners share: search work arrays, the sensor model, caches.
+
+One :class:`EpisodeServices` lives for one episode. It holds nothing a planner could use to
+see the true map except what the paper's oracles allow: the prediction environment (for map
+predictions) and the true sensor model (for the "true gain" estimator).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from darepro.config import EpisodeConfig
+from darepro.sim.paths import PathSearch
+from darepro.world.truth import World
+
+
+@dataclass(eq=False)
+class EpisodeServices:
+    """Helpers shared by all planning steps of one episode.
+
+    Parameters
+    ----------
+    world : World
+        The true environment (used only through the sensor model).
+    prediction_world : World
+        The environment predictions are drawn from (the true one by default).
+    config : EpisodeConfig
+    theta0 : float
+        Angle of the lidar's first beam, radians.
+    search : PathSearch
+        Reusable Dijkstra work arrays on the world's grid.
+    cache : dict
+        Free-form per-episode caches for planners, keyed by planner-chosen names.
+
+    """
+
+    world: World
+    prediction_world: World
+    config: EpisodeConfig
+    theta0: float
+    search: PathSearch
+    cache: dict[str, Any] = field(default_factory=dict)

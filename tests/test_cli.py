@@ -1,0 +1,104 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from catalogue import CATALOGUE
+from darepro.cli import main
+from darepro.world.mapfile import write_segments
+
+
+@pytest.fixture
+def room_map(tmp_path):
+    walls, _ = CATALOGUE["l_room_with_door"]()
+    p = tmp_path / "room.csv"
+    write_segments(p, walls)
+    return p
+
+
+def test_episode_writes_result_json(room_map, tmp_path, capsys):
+    out = tmp_path / "ep"
+    assert (
+        main(
+            [
+                "episode",
+                "--map",
+                str(room_map),
+                "--planner",
+                "nf",
+                "--start",
+                "1",
+                "--seed",
+                "2",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["termination"] == "no_reachable_frontier"
+    assert doc["d_T_m"] > 0 and doc["steps"] > 0 and doc["plans"] > 0
+    assert doc["config"]["seed"] == 2 and doc["config"]["planner"]["name"] == "nf"
+    assert doc["start"]["index"] == 1
+    assert len(doc["curves"]["distance_m"]) == doc["steps"] + 1
+    assert set(doc["timings_s"]) >= {"sensing", "mapping", "planning", "total"}
+    assert "d_T =" in capsys.readouterr().out
+
+
+def test_start_at_uses_the_cell_containing_the_point(room_map, tmp_path):
+    out = tmp_path / "ep"
+    assert (
+        main(
+            [
+                "episode",
+                "--map",
+                str(room_map),
+                "--start-at",
+                "2.3,5.9",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["start"]["xy_m"] == [2.375, 5.875]
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--planner", "nearest"], "unknown planner 'nearest'"),
+        (["--start-at", "0,0"], "touches a wall"),
+        (["--start-at=-0.6,-0.6"], "outside the walls"),
+        (["--start-at", "1;2"], "expected X,Y in metres"),
+        (["--start", "99"], "--start: 99 is out of range"),
+        (["--max-steps", "0"], "max_steps: 0 is out of range"),
+    ],
+)
+def test_bad_input_exits_nonzero_and_writes_nothing(room_map, tmp_path, capsys, args, match):
+    out = tmp_path / "ep"
+    assert main(["episode", "--map", str(room_map), "--out", str(out), "--quiet", *args]) == 2
+    assert match in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_malformed_map_file_exits_nonzero(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("0,0,1,1\n0,0,x,1\n")
+    assert main(["episode", "--map", str(bad), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    assert "bad.csv:2: field 3 is not a number" in capsys.readouterr().err
+
+
+def test_console_script_runs(room_map, tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "darepro.cli", "planners"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert proc.stdout.startswith("nf")

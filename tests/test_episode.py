@@ -1,0 +1,115 @@
+"""Whole episodes on tiny hand-made maps: exact outcomes and the invariants."""
+
+import math
+
+import numpy as np
+import pytest
+
+from catalogue import CATALOGUE, world_of
+from darepro.config import EpisodeConfig
+from darepro.grid import FREE, UNKNOWN
+from darepro.sim.episode import Episode, run_episode
+from darepro.sim.frontiers import frontier_mask
+from darepro.sim.paths import PathSearch
+
+
+class InvariantObserver:
+    """Checks after every scan: known cells never change, free cells never touch walls."""
+
+    def __init__(self, world):
+        self.world = world
+        self.prev = None
+        self.records = 0
+
+    def __call__(self, rec):
+        grid = rec.robot_map.grid
+        if self.prev is not None:
+            known = self.prev != UNKNOWN
+            assert np.array_equal(grid[known], self.prev[known])
+        assert not (self.world.occupied & (grid == FREE)).any()
+        assert rec.robot_map.grid[rec.cell] == FREE
+        self.prev = grid.copy()
+        self.records += 1
+
+
+def _reachable_frontiers(rec):
+    m = rec.robot_map
+    fr = frontier_mask(m.grid, m.unobservable)
+    res = PathSearch(m.shape).search(rec.cell, m.grid == FREE, m.penalty, fr)
+    return len(res.targets_found)
+
+
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+def test_episode_completes_with_invariants(name):
+    w, start = world_of(name)
+    obs = InvariantObserver(w)
+    last = []
+    res = run_episode(w, start, EpisodeConfig(), observers=[obs, last.append])
+    assert res.termination == "no_reachable_frontier"
+    assert obs.records == res.steps + 1  # one record per scan
+    final = last[-1]
+    assert final.termination == "no_reachable_frontier"
+    assert _reachable_frontiers(final) == 0
+    assert res.known_interior_fraction >= 0.99
+    final.robot_map.check_consistent()
+
+
+def test_small_room_is_seen_from_the_start():
+    w, start = world_of("small_room")  # 4 x 3 m: everything within range
+    res = run_episode(w, start, EpisodeConfig())
+    assert res.known_interior_fraction == 1.0
+    assert res.d_T_m < 3.0
+
+
+def test_corridor_is_driven_to_the_far_end():
+    w, start = world_of("corridor")  # 30 m: the robot must drive ~30 - 2 * 4.5 m
+    res = run_episode(w, start, EpisodeConfig())
+    assert res.termination == "no_reachable_frontier"
+    far_x = w.frame.center_of(res.trajectory)[:, 0].max()
+    assert 30 - 4.5 - 0.5 <= far_x <= 30 - 4.5 + 1.0
+    assert res.d_T_m == pytest.approx(float(res.distance_m[-1]))
+
+
+def test_l_room_robot_goes_through_the_door():
+    w, start = world_of("l_room_with_door")
+    res = run_episode(w, start, EpisodeConfig())
+    xy = w.frame.center_of(res.trajectory)
+    assert xy[:, 0].max() > 12.0  # entered the side room or at least its doorway
+    assert res.known_interior_fraction >= 0.99
+
+
+def test_distance_is_the_euclidean_length_of_the_trajectory():
+    w, start = world_of("pillared_hall")
+    res = run_episode(w, start, EpisodeConfig())
+    steps = np.abs(np.diff(res.trajectory, axis=0))
+    assert np.all(steps.max(axis=1) == 1)
+    length = np.sum(np.where(steps.sum(axis=1) == 2, math.sqrt(2), 1.0)) * w.frame.cell_size
+    assert res.d_T_m == pytest.approx(length, rel=1e-12)
+    assert len(res.distance_m) == len(res.coverage_m2) == len(res.frontier_cells) == res.steps + 1
+    assert np.all(np.diff(res.coverage_m2) >= 0)
+
+
+def test_same_config_same_result_bit_for_bit():
+    w, start = world_of("two_rooms_loop")
+    cfg = EpisodeConfig(seed=11)
+    a = run_episode(w, start, cfg)
+    b = run_episode(w, start, cfg)
+    assert a.d_T_m == b.d_T_m
+    assert np.array_equal(a.trajectory, b.trajectory)
+    assert np.array_equal(a.coverage_m2, b.coverage_m2)
+    assert np.array_equal(a.frontier_cells, b.frontier_cells)
+
+
+def test_seed_changes_the_first_ray_angle_only():
+    w, start = world_of("pillared_hall")
+    a = Episode(w, start, EpisodeConfig(seed=1))
+    b = Episode(w, start, EpisodeConfig(seed=2))
+    assert a.theta0 != b.theta0
+
+
+def test_step_budget_ends_a_runaway_episode():
+    w, start = world_of("corridor")
+    res = run_episode(w, start, EpisodeConfig(max_steps=10))
+    assert res.termination == "budget_exhausted"
+    assert res.steps == 10
+    assert res.known_interior_fraction < 0.99
