@@ -50,6 +50,11 @@ class Decision:
         True when the planner fell back to the nearest frontier outside its local window.
     info : dict
         Extra per-decision numbers worth logging (for example the goal's gain).
+    window : tuple of int or None
+        ``(r0, r1, c0, c1)``, half-open cell bounds of the local window the planner used.
+    prediction : ndarray of shape (r1 - r0, c1 - c0), uint8, or None
+        Over the window: ``FREE`` / ``OCCUPIED`` where a cell unknown to the robot was
+        predicted, ``UNKNOWN`` elsewhere.
 
     """
 
@@ -60,6 +65,8 @@ class Decision:
     candidate_scores: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0, np.float64))
     fallback: bool = False
     info: dict[str, float] = field(default_factory=dict)
+    window: tuple[int, int, int, int] | None = None
+    prediction: NDArray[np.uint8] | None = None
 
     @property
     def path_length_cells(self) -> float:
@@ -135,6 +142,8 @@ class PlanningContext:
         candidate_scores: NDArray[np.float64] | None = None,
         fallback: bool = False,
         info: dict[str, float] | None = None,
+        window: tuple[int, int, int, int] | None = None,
+        prediction: NDArray[np.uint8] | None = None,
     ) -> Decision:
         """Build the :class:`Decision` for settled cell ``goal_flat`` of ``result``."""
         w = self.frame.shape[1]
@@ -148,6 +157,8 @@ class PlanningContext:
             ),
             fallback=fallback,
             info=dict(info or {}),
+            window=window,
+            prediction=prediction,
         )
 
 
