@@ -102,3 +102,11 @@ def test_console_script_runs(room_map, tmp_path):
         check=True,
     )
     assert proc.stdout.startswith("nf")
+
+
+def test_prediction_map_is_recorded(room_map, tmp_path):
+    out = tmp_path / "ep"
+    args = ["episode", "--map", str(room_map), "--prediction-map", str(room_map), "--out", str(out)]
+    assert main([*args, "--quiet"]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["map"]["prediction_map"] == str(room_map)

@@ -50,6 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--seed", type=int, default=None, help="episode seed (first lidar ray angle); default 0"
     )
+    p.add_argument(
+        "--prediction-map",
+        type=Path,
+        help="map the oracle predictions are drawn from (default: the true map itself)",
+    )
     p.add_argument("--config", type=Path, help="episode config YAML (see README)")
     p.add_argument("--max-steps", type=int, default=None, help="step budget")
     p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
@@ -128,13 +133,19 @@ def run(args: argparse.Namespace) -> int:
     )
     world = load_world(args.map, config)
     start, k = resolve_start(world, args.map, args.start, args.start_at)
-    episode = Episode(world, start, config)
+    prediction_world = None
+    if args.prediction_map is not None:
+        prediction_world = load_world(args.prediction_map, config, like=world)
+    episode = Episode(world, start, config, prediction_world)
     progress = Progress(world, disable=args.quiet)
     for rec in episode.run():
         progress(rec)
     assert episode.result is not None
     res = episode.result
-    write_result(args.out / "result.json", result_document(res, world, start, config, k))
+    pred = str(args.prediction_map) if args.prediction_map is not None else None
+    write_result(
+        args.out / "result.json", result_document(res, world, start, config, k, prediction_map=pred)
+    )
     print(
         f"{config.planner.name} on {args.map} from "
         f"{f'start {k}' if k is not None else f'{args.start_at}'}: "
