@@ -1,0 +1,285 @@
+"""Figures that describe an environment: size, interior area, loops, dead ends, passages.
+
+All figures are computed from the ground-truth raster (:class:`~darepro.world.truth.World`,
+0.25 m cells by default) except ``free_area_m2``, which is geometric.
+
+* ``interior_area_m2``: interior cells times the cell area. This is *the* interior area of
+  darepro: the area the robot can come to know (cells touching a wall are occupied, not
+  interior). It is smaller than the geometric free area by about half a cell along every
+  wall face.
+* ``free_area_m2``: the area of the faces of the wall arrangement that contain interior
+  cells (shapely ``polygonize`` of the noded walls), square metres.
+* ``loops``: the number of independent loops of the free space (its first Betti number):
+  interior components minus the Euler number of the interior (8-connected foreground,
+  4-connected holes), i.e. the number of wall islands a path can go around.
+* ``dead_ends``: end points of the interior's skeleton after pruning spurs (see
+  :func:`count_dead_ends`); a room with one door counts as one dead end.
+* passages (:func:`passage_report`): a square of 2 x 2 cells (0.5 m), moved one cell at a time
+  along the axes, must reach every part of the interior.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy import ndimage
+from skimage.measure import euler_number, label
+from skimage.morphology import skeletonize
+
+from darepro.world.truth import World
+
+SPUR_RATIO = 2.0
+"""A skeleton branch ending freely is a spur (pruned) when it is shorter than this many times
+the wall clearance at the junction it leaves from: corner spurs of a room are about 1.4 times
+that clearance long, a side corridor or a room behind a door much longer."""
+
+
+@dataclass(frozen=True)
+class PassageReport:
+    """Whether every passage of the interior is at least two cells wide.
+
+    Parameters
+    ----------
+    core_components : int
+        4-connected components of the *core*: the union of all 2 x 2 blocks of interior
+        cells. One when a 2 x 2-cell square sliding along the axes reaches all of the core.
+    stranded_cells : int
+        Interior cells that neither lie in the core nor touch it (8-neighbourhood): places
+        the square cannot come next to, such as slits one cell wide.
+
+    """
+
+    core_components: int
+    stranded_cells: int
+
+    @property
+    def ok(self) -> bool:
+        """True when the core is one component and no interior cell is stranded."""
+        return self.core_components == 1 and self.stranded_cells == 0
+
+
+@dataclass(frozen=True)
+class MapInfo:
+    """Summary figures of one map (see the module docstring); units in the names."""
+
+    name: str
+    n_segments: int
+    bbox_m: tuple[float, float]
+    bbox_xy_m: tuple[float, float, float, float]
+    cell_size_m: float
+    cells: tuple[int, int]
+    interior_cells: int
+    interior_area_m2: float
+    free_area_m2: float
+    interior_components: int
+    loops: int
+    dead_ends: int
+    passages: PassageReport
+
+    def to_mapping(self) -> dict[str, Any]:
+        """Return plain data (for JSON)."""
+        return dataclasses.asdict(self)
+
+
+def map_info(world: World) -> MapInfo:
+    """Compute the :class:`MapInfo` of a world."""
+    xmin, ymin, xmax, ymax = world.walls.bbox
+    interior = world.interior
+    n_comp = int(label(interior, connectivity=2).max())
+    return MapInfo(
+        name=world.walls.name,
+        n_segments=len(world.walls),
+        bbox_m=(round(xmax - xmin, 6), round(ymax - ymin, 6)),
+        bbox_xy_m=(xmin, ymin, xmax, ymax),
+        cell_size_m=world.frame.cell_size,
+        cells=world.frame.shape,
+        interior_cells=int(interior.sum()),
+        interior_area_m2=world.interior_area_m2,
+        free_area_m2=free_area_m2(world),
+        interior_components=n_comp,
+        loops=count_loops(interior),
+        dead_ends=count_dead_ends(interior, world.frame.cell_size),
+        passages=passage_report(interior),
+    )
+
+
+def count_loops(free: NDArray[np.bool_]) -> int:
+    """Return the number of independent loops of a free region (its first Betti number).
+
+    Parameters
+    ----------
+    free : ndarray of shape (H, W), bool
+        8-connected foreground.
+
+    Examples
+    --------
+    A ring around one wall cell has one loop; a filled square none:
+
+    >>> ring = np.ones((3, 3), bool); ring[1, 1] = False
+    >>> count_loops(np.pad(ring, 1)), count_loops(np.pad(np.ones((3, 3), bool), 1))
+    (1, 0)
+
+    """
+    n = int(label(free, connectivity=2).max())
+    return n - int(euler_number(free, connectivity=2))
+
+
+def passage_report(interior: NDArray[np.bool_]) -> PassageReport:
+    """Check that a 2 x 2-cell square can reach every part of the interior.
+
+    Parameters
+    ----------
+    interior : ndarray of shape (H, W), bool
+
+    Returns
+    -------
+    PassageReport
+
+    Examples
+    --------
+    Two 3 x 3 rooms joined by a door two cells wide pass; one cell wide, they do not:
+
+    >>> g = np.zeros((5, 9), bool); g[1:4, 1:4] = g[1:4, 5:8] = True
+    >>> g[2:4, 4] = True; passage_report(g).ok
+    True
+    >>> g[3, 4] = False; passage_report(g)
+    PassageReport(core_components=2, stranded_cells=0)
+
+    """
+    core = ndimage.binary_opening(interior, structure=np.ones((2, 2), dtype=bool))
+    n_core = int(label(core, connectivity=1).max())
+    near = ndimage.binary_dilation(core, structure=np.ones((3, 3), dtype=bool))
+    return PassageReport(core_components=n_core, stranded_cells=int((interior & ~near).sum()))
+
+
+def free_area_m2(world: World) -> float:
+    """Return the geometric area of the wall faces that hold interior cells, square metres."""
+    lines = shapely.linestrings(world.walls.segments.reshape(-1, 2, 2))
+    noded = shapely.union_all(lines)
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
+    if faces.size == 0:
+        return 0.0
+    rc = np.argwhere(world.interior)
+    xy = world.frame.center_of(rc)
+    tree = shapely.STRtree(faces)
+    hits = tree.query(shapely.points(xy), predicate="within")[1]
+    return float(shapely.area(faces[np.unique(hits)]).sum())
+
+
+def count_dead_ends(interior: NDArray[np.bool_], cell_size: float = 1.0) -> int:
+    """Return the number of dead ends: end points of the pruned skeleton of ``interior``.
+
+    The skeleton (scikit-image ``skeletonize``) is pruned repeatedly: a branch from an end
+    point to a junction is removed when it is shorter than :data:`SPUR_RATIO` times the
+    distance from the junction to the nearest non-interior cell. What is left ends only in
+    side corridors, rooms behind a door and other places the robot has to turn back from.
+
+    Parameters
+    ----------
+    interior : ndarray of shape (H, W), bool
+    cell_size : float
+        Side of a cell, metres (lengths and distances are compared in cells either way).
+
+    Examples
+    --------
+    A corridor with a long side branch has three dead ends:
+
+    >>> g = np.zeros((13, 41), bool); g[1:4, 1:40] = True; g[1:12, 19:22] = True
+    >>> count_dead_ends(g)
+    3
+
+    """
+    del cell_size  # the pruning rule is scale free
+    skel = skeletonize(np.array(interior, dtype=bool))
+    dist = ndimage.distance_transform_edt(interior)
+    changed = True
+    while changed:
+        changed = False
+        for end in _end_points(skel):
+            branch, junction = _trace(skel, end)
+            if junction is None:
+                continue  # an isolated segment: both ends count
+            length = _path_length([*branch, junction])
+            if length < SPUR_RATIO * dist[junction]:
+                rows, cols = zip(*branch, strict=True)
+                skel[list(rows), list(cols)] = False
+                changed = True
+    return len(_end_points(skel))
+
+
+_RING = ((0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1), (-1, 0), (-1, 1))
+"""The 8 neighbours in circular order, for crossing numbers."""
+
+
+def _crossings(skel: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Count the separate runs of skeleton pixels around each pixel (0 off the skeleton)."""
+    p = np.pad(skel, 1)
+    ring = [p[1 + dr : p.shape[0] - 1 + dr, 1 + dc : p.shape[1] - 1 + dc] for dr, dc in _RING]
+    runs = np.zeros(skel.shape, dtype=np.int64)
+    for k in range(len(ring)):
+        runs += ring[k] & ~ring[k - 1]  # 0 -> 1 transitions going round
+    return np.where(skel, runs, 0)
+
+
+def _end_points(skel: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    rows, cols = np.nonzero(_crossings(skel) == 1)
+    return [(int(r), int(c)) for r, c in zip(rows, cols, strict=True)]
+
+
+def _trace(
+    skel: NDArray[np.bool_], end: tuple[int, int]
+) -> tuple[list[tuple[int, int]], tuple[int, int] | None]:
+    """Walk from an end point to the first junction; return the branch and the junction."""
+    h, w = skel.shape
+    seen = {end}
+    branch = [end]
+    cur = end
+    while True:
+        nbrs = [
+            (cur[0] + dr, cur[1] + dc)
+            for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, -1), (-1, 1))
+            if 0 <= cur[0] + dr < h and 0 <= cur[1] + dc < w and skel[cur[0] + dr, cur[1] + dc]
+        ]
+        new = [q for q in nbrs if q not in seen]
+        if not new:
+            return branch, None
+        nxt = new[0]  # 4-neighbours come first, so a staircase is walked pixel by pixel
+        if _is_junction(skel, nxt):
+            return branch, nxt
+        seen.add(nxt)
+        branch.append(nxt)
+        cur = nxt
+
+
+def _is_junction(skel: NDArray[np.bool_], rc: tuple[int, int]) -> bool:
+    r, c = rc
+    window = np.zeros((3, 3), dtype=bool)
+    r0, c0 = max(r - 1, 0), max(c - 1, 0)
+    sub = skel[r0 : r + 2, c0 : c + 2]
+    window[
+        r0 - (r - 1) : r0 - (r - 1) + sub.shape[0], c0 - (c - 1) : c0 - (c - 1) + sub.shape[1]
+    ] = sub
+    return bool(_crossings(window)[1, 1] >= 3)
+
+
+def _path_length(path: list[tuple[int, int]]) -> float:
+    a = np.asarray(path, dtype=np.float64)
+    if len(a) < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(a, axis=0).T).sum())
+
+
+__all__ = [
+    "MapInfo",
+    "PassageReport",
+    "count_dead_ends",
+    "count_loops",
+    "free_area_m2",
+    "map_info",
+    "passage_report",
+]
