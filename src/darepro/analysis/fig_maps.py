@@ -132,6 +132,7 @@ def draw_map(
                 )
             )
     x0, x1, y0, y1 = limits if limits is not None else world.frame.extent_xy
+    ax.set_facecolor((0.62, 0.62, 0.62))  # beyond the grid: outside, as in truth_image
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
