@@ -21,7 +21,7 @@ from darepro.world.clutter import (
 )
 from darepro.world.mapfile import read_segments, write_segments
 from darepro.world.mapinfo import passage_report
-from darepro.world.starts import start_cells
+from darepro.world.starts import start_cells, starts_path_for
 from darepro.world.truth import build_world
 
 MAPS = Path(__file__).resolve().parent.parent / "maps"
@@ -100,6 +100,8 @@ def test_make_clutter_cli_writes_a_map_on_the_same_frame(tmp_path, capsys):
     dirty = read_segments(out)
     assert np.array_equal(dirty.segments[: len(clean)], clean.segments)
     assert dirty.bbox == clean.bbox
+    # the clean map's starts travel with it, so --start K means the same place
+    assert starts_path_for(out).read_text() == starts_path_for(MAPS / "maze.csv").read_text()
     again = tmp_path / "again.csv"
     assert main([*args, "--seed", "4", "--out", str(again)]) == 0
     assert again.read_bytes() == out.read_bytes()

@@ -44,7 +44,7 @@ from darepro.world import load_world
 from darepro.world.generators.geometry import check_seed, hatch_segments, quantize
 from darepro.world.mapfile import WallMap, format_segments, write_text_atomic
 from darepro.world.mapinfo import passage_report
-from darepro.world.starts import start_cells
+from darepro.world.starts import start_cells, starts_path_for, write_starts
 from darepro.world.truth import World, interior_mask, rasterize_segments
 
 ROLES = {"truth": 0, "prediction": 1}
@@ -218,7 +218,10 @@ def make_clutter(
     """Write the cluttered map of (map file, start ``k``, role, seed) to ``out``.
 
     The file holds the map's walls exactly as read, then the triangles' segments, after a
-    ``#`` comment naming how it was made. Returns the number of triangles.
+    ``#`` comment naming how it was made. The map's start locations are copied beside it
+    (``OUT.starts.csv``, see :func:`~darepro.world.starts.starts_path_for`), so that
+    ``darepro episode --map OUT --start K`` starts where it does on the clean map.
+    Returns the number of triangles.
     """
     cfg = config if config is not None else ClutterConfig()
     world = load_world(map_path, episode if episode is not None else EpisodeConfig())
@@ -232,4 +235,5 @@ def make_clutter(
     )
     body = format_segments(np.concatenate([world.walls.segments, seg]))
     write_text_atomic(out, header + body)
+    write_starts(starts_path_for(out), world, starts)
     return len(tri)

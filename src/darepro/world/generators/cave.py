@@ -161,5 +161,5 @@ def _trace(free: NDArray[np.bool_], cell_m: float, tolerance: float) -> Polygon:
 
 
 def _nested(p: Polygon, others: list[Polygon]) -> bool:
-    """Whether ``p`` lies inside another (smaller-index-free) ring of ``others``."""
+    """Return whether ``p`` lies inside a larger ring of ``others`` (a free island in rock)."""
     return any(q is not p and q.area > p.area and q.contains(p) for q in others)
