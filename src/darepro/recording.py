@@ -1,0 +1,770 @@
+"""Rerun recordings of episodes: an observer that turns step records into Rerun calls.
+
+The recorder sits at the edge: the episode loop yields :class:`~darepro.sim.episode.StepRecord`
+objects, :class:`EpisodeRecorder` turns each into data for an injected
+``rerun.RecordingStream``, and nothing in :mod:`darepro.sim` or :mod:`darepro.world` knows
+about it. :func:`record_episode` runs a whole episode into an ``.rrd`` file written under a
+temporary name and renamed when complete.
+
+What a recording holds
+----------------------
+Everything is drawn in *map pixels*: one unit is one grid cell and, because Rerun's image
+``y`` axis points down, rows are flipped: cell ``(r, c)`` of an ``H``-row grid covers
+``[c, c + 1] x [H - 1 - r, H - r]`` (see :class:`MapPixels`, the only converter). Walls,
+grids, robot and paths therefore line up.
+
+* static: ``/world/walls`` (line strips), ``/world/truth`` (ground-truth raster, hidden by
+  default), ``/world/start``, the annotation classes of :data:`CLASSES`, ``/meta/config``
+  and, at the end, ``/meta/result`` (text documents), recording properties, and a default
+  blueprint (map view beside time series, decision log and episode text).
+* per scan, on the ``step`` timeline (moves made; step 0 is the scan at the start) and the
+  ``distance_mm`` timeline (distance travelled, whole millimetres): ``/world/robot``,
+  ``/world/trajectory`` (one segment per step; the map view shows all segments up to the
+  cursor), ``/world/scan/hits`` and ``/world/scan/max_range`` (every ``ray_stride``-th
+  beam), ``/metrics/*`` scalars, and the occupancy grid ``/world/grid`` (known cells,
+  frontier, unobservable) at every ``grid_every``-th step that changed the map.
+* per plan: ``/world/plan/path``, ``/world/plan/goal``, ``/world/plan/candidates``
+  (coloured by the planner's score, raw scores as ``score``), ``/world/plan/window`` and
+  ``/world/plan/prediction``, and a line in the ``/events`` text log (goal, score,
+  fallback, termination).
+
+Per-step data is buffered and sent in columns (``send_columns``) every ``flush_steps`` steps:
+one ``log`` call costs tens of microseconds, as much as a whole simulator step.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import secrets
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+import rerun.blueprint as rrb
+from numpy.typing import ArrayLike, NDArray
+
+from darepro import __version__
+from darepro.config import EpisodeConfig, from_mapping, spec, to_mapping
+from darepro.errors import DareproError
+from darepro.grid import UNKNOWN, GridFrame
+from darepro.results import result_document
+from darepro.sim.episode import Episode, EpisodeResult, StepRecord
+from darepro.sim.planners import Decision
+from darepro.world.truth import World
+
+APPLICATION_ID = "darepro"
+"""Rerun application id of every darepro recording (a saved blueprint must match it)."""
+
+CLASSES: tuple[tuple[int, str, tuple[int, int, int, int]], ...] = (
+    (0, "unknown", (96, 96, 104, 255)),
+    (1, "free", (236, 236, 230, 255)),
+    (2, "occupied", (24, 24, 28, 255)),
+    (3, "frontier", (255, 150, 0, 255)),
+    (4, "unobservable", (70, 40, 90, 255)),
+    (5, "predicted free", (120, 210, 140, 150)),
+    (6, "predicted occupied", (20, 110, 50, 220)),
+)
+"""Annotation classes ``(id, label, RGBA)`` of ``/world``: the robot's grid uses 0-4, the
+predicted cells 5-6."""
+
+FRONTIER, UNOBSERVABLE, PREDICTED_FREE, PREDICTED_OCCUPIED = 3, 4, 5, 6
+
+_SCORE_RAMP = np.array(  # perceptually ordered, dark (low score) to bright (high score)
+    [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], dtype=np.float64
+)
+
+
+_TOP = _SCORE_RAMP[-1:].astype(np.uint8)  # the colour of a lone candidate
+
+
+class RecordingError(DareproError):
+    """A recording cannot be written (bad path, Rerun disabled, ...)."""
+
+
+@dataclass(frozen=True)
+class RecordingConfig:
+    """What an episode recording holds; the defaults keep an office episode within budget."""
+
+    enabled: bool = field(default=True, metadata=spec("write a recording at all"))
+    grid_every: int = field(
+        default=8,
+        metadata=spec(
+            "log the occupancy grid at every k-th step that changed the map (and at the "
+            "first and last step)",
+            ge=1,
+            le=1_000_000,
+        ),
+    )
+    ray_stride: int = field(default=4, metadata=spec("log every k-th lidar beam", ge=1, le=100_000))
+    flush_steps: int = field(
+        default=2000,
+        metadata=spec("steps buffered before they are sent to the recording", unit="steps", ge=1),
+    )
+
+
+def recording_config(data: dict[str, Any] | None = None) -> RecordingConfig:
+    """Build a validated :class:`RecordingConfig` from plain data (``None`` values ignored)."""
+    clean = {k: v for k, v in (data or {}).items() if v is not None}
+    return from_mapping(RecordingConfig, clean, "recording")
+
+
+@dataclass(frozen=True)
+class MapPixels:
+    """The map-pixel frame of a recording: metres and cells to Rerun 2D coordinates.
+
+    Parameters
+    ----------
+    frame : GridFrame
+        The world's grid.
+
+    Examples
+    --------
+    >>> px = MapPixels(GridFrame((0.0, 0.0), 0.25, (4, 8)))
+    >>> px.of_cells([[0, 0], [3, 7]]).tolist()
+    [[0.5, 3.5], [7.5, 0.5]]
+    >>> px.of_xy([[0.0, 0.0], [2.0, 1.0]]).tolist()
+    [[0.0, 4.0], [8.0, 0.0]]
+
+    """
+
+    frame: GridFrame
+
+    def of_xy(self, xy: ArrayLike) -> NDArray[np.float32]:
+        """Map pixels ``(u, v)`` of world points ``(x, y)`` (metres), shape (..., 2)."""
+        p = np.asarray(xy, dtype=np.float64)
+        x0, y0 = self.frame.origin_xy
+        s = self.frame.cell_size
+        u = (p[..., 0] - x0) / s
+        v = self.frame.shape[0] - (p[..., 1] - y0) / s
+        return np.stack([u, v], axis=-1).astype(np.float32)
+
+    def of_cells(self, rc: ArrayLike) -> NDArray[np.float32]:
+        """Map pixels of cell centres ``(row, col)``, shape (..., 2)."""
+        c = np.asarray(rc, dtype=np.float64)
+        u = c[..., 1] + 0.5
+        v = self.frame.shape[0] - c[..., 0] - 0.5
+        return np.stack([u, v], axis=-1).astype(np.float32)
+
+    def box(self, window: tuple[int, int, int, int]) -> tuple[list[float], list[float]]:
+        """``(centre, half size)`` in map pixels of a half-open cell window (r0, r1, c0, c1)."""
+        r0, r1, c0, c1 = window
+        h = self.frame.shape[0]
+        return [(c0 + c1) / 2, h - (r0 + r1) / 2], [(c1 - c0) / 2, (r1 - r0) / 2]
+
+
+def score_colors(scores: NDArray[np.float64]) -> NDArray[np.uint8]:
+    """RGB colours of scores, dark for the lowest to bright for the highest, shape (M, 3).
+
+    Non-finite scores are grey; equal scores get the middle colour.
+
+    >>> score_colors(np.array([0.0, 1.0])).tolist()
+    [[68, 1, 84], [253, 231, 37]]
+    """
+    s = np.asarray(scores, dtype=np.float64)
+    out = np.full((len(s), 3), 128, dtype=np.uint8)
+    ok = np.isfinite(s)
+    if not ok.any():
+        return out
+    lo, hi = float(s[ok].min()), float(s[ok].max())
+    t = (s[ok] - lo) / (hi - lo) if hi > lo else np.full(int(ok.sum()), 0.5)
+    knots = np.linspace(0.0, 1.0, len(_SCORE_RAMP))
+    rgb = np.stack([np.interp(t, knots, _SCORE_RAMP[:, k]) for k in range(3)], axis=1)
+    out[ok] = np.round(rgb).astype(np.uint8)
+    return out
+
+
+def map_blueprint() -> rrb.Blueprint:
+    """Return the default layout: the map beside time series, the decision log and the episode."""
+    trail = [
+        rrb.VisibleTimeRange(
+            timeline,
+            start=rrb.TimeRangeBoundary.infinite(),
+            end=rrb.TimeRangeBoundary.cursor_relative(),
+        )
+        for timeline in ("step", "distance_mm")
+    ]
+    map_view = rrb.Spatial2DView(
+        name="map",
+        origin="/world",
+        overrides={
+            "/world/trajectory": rrb.VisibleTimeRanges(trail),
+            "/world/truth": rrb.EntityBehavior(visible=False),
+        },
+    )
+    series = [
+        rrb.TimeSeriesView(name=name, origin=f"/metrics/{key}", plot_legend=rrb.Corner2D.LeftTop)
+        for key, name in (
+            ("coverage_m2", "coverage (m²)"),
+            ("distance_m", "distance travelled (m)"),
+            ("frontier_cells", "frontier cells"),
+            ("planning_ms", "planning time (ms)"),
+        )
+    ]
+    text = rrb.Tabs(
+        rrb.TextLogView(name="decisions", origin="/events"),
+        rrb.TextDocumentView(name="episode", origin="/meta"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(map_view, rrb.Vertical(*series, text), column_shares=[3, 1]),
+        rrb.TimePanel(timeline="step", play_state="paused", state="collapsed"),
+        collapse_panels=True,
+    )
+
+
+def _offsets(lengths: ArrayLike) -> pa.Array:
+    """Arrow int32 offsets ``[0, l0, l0 + l1, ...]`` of consecutive runs of ``lengths``."""
+    n = np.asarray(lengths, dtype=np.int64)
+    out = np.zeros(len(n) + 1, dtype=np.int32)
+    np.cumsum(n, out=out[1:])
+    return pa.array(out)
+
+
+def _strips(points: NDArray[np.float32], lengths: ArrayLike) -> pa.Array:
+    """Line strips for ``LineStrips2D.columns``: ``points`` (N, 2) cut into runs of ``lengths``.
+
+    Built directly in Rerun's Arrow layout, which it then uses as is (a list of strips
+    converted one by one costs about 8 µs a strip).
+    """
+    inner = rr.components.Position2DBatch(points).as_arrow_array()
+    dtype = rr.components.LineStrip2DBatch._ARROW_DATATYPE
+    return pa.ListArray.from_arrays(_offsets(lengths), inner, type=dtype)
+
+
+def _image_buffers(frames: NDArray[np.uint8]) -> pa.Array:
+    """Image buffers for ``SegmentationImage.columns``, one per frame of ``frames`` (n, H, W).
+
+    Zero-copy: the Arrow array shares ``frames``' memory, which must not change afterwards.
+    """
+    n = frames.shape[0]
+    size = frames[0].size if n else 0
+    flat = pa.Array.from_buffers(pa.uint8(), frames.size, [None, pa.py_buffer(frames)])
+    dtype = rr.components.ImageBufferBatch._ARROW_DATATYPE
+    return pa.ListArray.from_arrays(_offsets(np.full(n, size)), flat, type=dtype)
+
+
+@dataclass
+class _Buffer:
+    """Per-step data waiting to be sent in columns."""
+
+    step: list[int] = field(default_factory=list)
+    distance_mm: list[int] = field(default_factory=list)
+    distance_m: list[float] = field(default_factory=list)
+    coverage_m2: list[float] = field(default_factory=list)
+    frontier_cells: list[int] = field(default_factory=list)
+    planning_ms: list[float] = field(default_factory=list)
+    cell: list[tuple[int, int]] = field(default_factory=list)
+    decisions: list[tuple[int, int, Decision]] = field(default_factory=list)
+    events: list[tuple[int, int, str, str]] = field(default_factory=list)
+    grid_time: list[tuple[int, int]] = field(default_factory=list)
+    end: tuple[int, int, str, str] | None = None
+
+
+class EpisodeRecorder:
+    """Observer of an episode that logs every :class:`StepRecord` to a Rerun stream.
+
+    Parameters
+    ----------
+    stream : rerun.RecordingStream
+        Where to log (injected: a file sink, a viewer, memory).
+    world : World
+        The true environment (walls, raster).
+    start : tuple of int
+        Start cell ``(row, col)``.
+    config : EpisodeConfig
+        The episode's configuration, stored as metadata.
+    settings : RecordingConfig, optional
+    title : str, optional
+        Recording name shown in the viewer.
+
+    Call it with each record, then :meth:`finish` once with the result. Static data is
+    logged on construction.
+
+    """
+
+    _GRID_BUFFER_BYTES = 8 * 2**20
+    """Grid frames buffered before a flush, bytes."""
+
+    def __init__(
+        self,
+        stream: rr.RecordingStream,
+        world: World,
+        start: tuple[int, int],
+        config: EpisodeConfig,
+        settings: RecordingConfig | None = None,
+        title: str | None = None,
+    ) -> None:
+        self.rec = stream
+        self.world = world
+        self.settings = settings or RecordingConfig()
+        self.px = MapPixels(world.frame)
+        self._beams = np.arange(0, config.sensor.n_rays, self.settings.ray_stride)
+        steps = self.settings.flush_steps
+        self._hit = np.zeros((steps, len(self._beams)), dtype=np.bool_)
+        self._hit_xy = np.zeros((steps, len(self._beams), 2), dtype=np.float64)
+        self._max_range_px: NDArray[np.float32] | None = None  # set by the first scan
+        self._buf = _Buffer()
+        self._last_cell: tuple[int, int] | None = None
+        self._pending_grid = 0
+        self._had_prediction = False
+        shape = world.frame.shape
+        self._grid_capacity = max(1, min(256, self._GRID_BUFFER_BYTES // (shape[0] * shape[1])))
+        self._frames = self._new_frames()
+        self._work = (np.empty(shape, np.uint8), np.empty(shape, np.uint8), np.empty(shape, bool))
+        self._log_static(start, config, title)
+
+    def _new_frames(self) -> NDArray[np.uint8]:
+        return np.empty((self._grid_capacity, *self.world.frame.shape), dtype=np.uint8)
+
+    # ------------------------------------------------------------------ static data
+    def _log_static(self, start: tuple[int, int], config: EpisodeConfig, title: str | None) -> None:
+        rec, px, world = self.rec, self.px, self.world
+        rec.set_log_time_enabled(False)
+        rec.set_log_tick_enabled(False)
+        name = title or f"{config.planner.name} on {world.walls.name}"
+        rec.send_recording_name(name)
+        rec.send_property(
+            "episode",
+            rr.AnyValues(
+                map=world.walls.name,
+                map_sha256=world.walls.digest(),
+                planner=config.planner.name,
+                seed=config.seed,
+                start_cell=list(start),
+                darepro_version=__version__,
+            ),
+        )
+        ctx = [(i, label, rgba) for i, label, rgba in CLASSES]
+        rec.log("/world", rr.AnnotationContext(ctx), static=True)
+        transparent = [(i, label, (*rgba[:3], 0) if i == 0 else rgba) for i, label, rgba in ctx]
+        rec.log("/world/plan/prediction", rr.AnnotationContext(transparent), static=True)
+        truth = np.where(world.occupied, 2, np.where(world.interior, 1, 0)).astype(np.uint8)
+        rec.log("/world/truth", rr.SegmentationImage(truth[::-1], draw_order=-1.0), static=True)
+        seg = world.walls.segments
+        strips = np.stack([px.of_xy(seg[:, :2]), px.of_xy(seg[:, 2:])], axis=1)
+        rec.log(
+            "/world/walls",
+            rr.LineStrips2D(strips, radii=0.25, colors=(30, 30, 200), draw_order=10.0),
+            static=True,
+        )
+        rec.log(
+            "/world/start",
+            rr.Points2D(
+                px.of_cells([start]),
+                radii=2.0,
+                colors=(0, 160, 255),
+                labels="start",
+                draw_order=45.0,
+            ),
+            static=True,
+        )
+        points = {  # path: (radius, colour or None, draw order)
+            "/world/robot": (2.0, (230, 30, 30), 50.0),
+            "/world/scan/hits": (0.4, (255, 40, 40), 20.0),
+            "/world/scan/max_range": (0.3, (120, 170, 255), 19.0),
+            "/world/plan/goal": (1.5, (0, 230, 120), 40.0),
+            "/world/plan/candidates": (0.6, None, 35.0),
+        }
+        for path, (radius, color, order) in points.items():
+            style = rr.Points2D.from_fields(radii=radius, colors=color, draw_order=order)
+            rec.log(path, style, static=True)
+        for path, (radius, color, order) in {
+            "/world/trajectory": (0.35, (230, 60, 160), 25.0),
+            "/world/plan/path": (0.45, (0, 200, 255), 30.0),
+        }.items():
+            strips_style = rr.LineStrips2D.from_fields(radii=radius, colors=color, draw_order=order)
+            rec.log(path, strips_style, static=True)
+        rec.log(
+            "/world/plan/window",
+            rr.Boxes2D.from_fields(radii=0.4, colors=(255, 220, 0), draw_order=3.0),
+            static=True,
+        )
+        for key, label in (
+            ("distance_m", "distance travelled (m)"),
+            ("coverage_m2", "coverage (m²)"),
+            ("frontier_cells", "frontier cells"),
+            ("planning_ms", "planning time (ms)"),
+        ):
+            rec.log(f"/metrics/{key}", rr.SeriesLines(names=label), static=True)
+        text = "# Configuration\n\n```json\n" + json.dumps(to_mapping(config), indent=1) + "\n```\n"
+        rec.log("/meta/config", rr.TextDocument(text, media_type="text/markdown"), static=True)
+
+    # ------------------------------------------------------------------ per step
+    def __call__(self, record: StepRecord) -> None:
+        """Buffer one step (and its grid frame when one is due); flush when the buffer is full."""
+        b = self._buf
+        step = record.step
+        dmm = round(record.distance_m * 1000.0)
+        b.step.append(step)
+        b.distance_mm.append(dmm)
+        b.distance_m.append(record.distance_m)
+        b.coverage_m2.append(record.coverage_m2)
+        b.frontier_cells.append(record.frontier_cells)
+        b.planning_ms.append(record.planning_s * 1e3)
+        b.cell.append(record.cell)
+        sc = record.scan
+        if self._max_range_px is None:
+            self._max_range_px = self._beam_ends(sc.theta0, sc.n_rays, sc.max_range)
+        i = len(b.step) - 1
+        k = self.settings.ray_stride
+        self._hit[i] = sc.hit[::k]
+        self._hit_xy[i] = sc.hit_xy[::k]
+        if record.decision is not None:
+            b.decisions.append((step, dmm, record.decision))
+            self._log_prediction(step, dmm, record.decision)
+        ended = record.termination is not None
+        if ended:
+            b.end = (step, dmm, f"step {step}: episode ends: {record.termination}", "INFO")
+        upd = record.update
+        if upd.n_new_known or upd.new_unobservable:
+            self._pending_grid += 1
+        if (
+            step == 0
+            or self._pending_grid >= self.settings.grid_every
+            or (ended and self._pending_grid)
+        ):
+            self._grid_frame(step, dmm, record)
+        if len(b.step) >= self.settings.flush_steps or len(b.grid_time) == self._grid_capacity:
+            self.flush()
+
+    def _grid_frame(self, step: int, dmm: int, record: StepRecord) -> None:
+        """Copy the robot's map into the next grid frame, as classes of :data:`CLASSES`."""
+        m = record.robot_map
+        img = self._frames[len(self._buf.grid_time)]
+        # grid values are 0 unknown, 1 free, 2 occupied; frontier cells are free
+        # (1 + 2 = FRONTIER) and unobservable cells unknown (0 + 4 = UNOBSERVABLE)
+        code, layer, mask = self._work
+        np.multiply(m.frontier.view(np.uint8), 2, out=code)
+        code += m.grid
+        np.equal(m.grid, UNKNOWN, out=mask)  # a cell stays marked unobservable once known
+        mask &= m.unobservable
+        np.multiply(mask.view(np.uint8), 4, out=layer)
+        code += layer
+        np.copyto(img, code[::-1])  # contiguous work first, one flipped copy (5x faster)
+        self._buf.grid_time.append((step, dmm))
+        self._pending_grid = 0
+
+    def _log_prediction(self, step: int, dmm: int, d: Decision) -> None:
+        """Log the decision's predicted cells now (rare and large: not worth buffering)."""
+        path = "/world/plan/prediction"
+        if d.prediction is None or d.window is None:
+            if self._had_prediction:
+                self._set_time(step, dmm)
+                self.rec.log(path, rr.Clear(recursive=False))
+                self._had_prediction = False
+            return
+        _, r1, c0, _ = d.window
+        patch = np.zeros(d.prediction.shape, dtype=np.uint8)
+        patch[d.prediction == 1] = PREDICTED_FREE
+        patch[d.prediction == 2] = PREDICTED_OCCUPIED
+        self._set_time(step, dmm)
+        h = self.world.frame.shape[0]
+        self.rec.log(
+            path,
+            rr.Transform3D(translation=[c0, h - r1, 0.0]),
+            rr.SegmentationImage(patch[::-1], draw_order=2.0),
+        )
+        self._had_prediction = True
+
+    def _set_time(self, step: int, dmm: int) -> None:
+        self.rec.set_time("step", sequence=step)
+        self.rec.set_time("distance_mm", sequence=dmm)
+
+    # ------------------------------------------------------------------ columns
+    def flush(self) -> None:
+        """Send the buffered steps to the stream in columns."""
+        b = self._buf
+        if b.step:
+            rec, px = self.rec, self.px
+            index = _time_columns(b.step, b.distance_mm)
+            for key in ("distance_m", "coverage_m2", "frontier_cells", "planning_ms"):
+                values = np.asarray(getattr(b, key), dtype=np.float64)
+                rec.send_columns(f"/metrics/{key}", index, rr.Scalars.columns(scalars=values))
+            robot = px.of_cells(np.asarray(b.cell))
+            rec.send_columns("/world/robot", index, rr.Points2D.columns(positions=robot))
+            prev = robot[:1] if self._last_cell is None else px.of_cells([self._last_cell])
+            segs = np.stack([np.concatenate([prev, robot[:-1]]), robot], axis=1)
+            strips = _strips(segs.reshape(-1, 2), np.full(len(segs), 2))
+            rec.send_columns("/world/trajectory", index, rr.LineStrips2D.columns(strips=strips))
+            self._last_cell = b.cell[-1]
+            self._send_scans(index, robot)
+            self._send_decisions()
+            self._send_events()
+        self._send_grid()
+        self._buf = _Buffer()
+
+    def _send_grid(self) -> None:
+        times = self._buf.grid_time
+        if not times:
+            return
+        n = len(times)
+        h, w = self.world.frame.shape
+        fmt = rr.components.ImageFormat(width=w, height=h, channel_datatype="U8")
+        cols = rr.SegmentationImage.columns(
+            buffer=_image_buffers(self._frames[:n]), format=[fmt] * n
+        )
+        self.rec.send_columns(
+            "/world/grid", _time_columns([t[0] for t in times], [t[1] for t in times]), cols
+        )
+        self._frames = self._new_frames()  # Rerun may still read the old one
+
+    def _beam_ends(self, theta0: float, n_rays: int, max_range: float) -> NDArray[np.float32]:
+        """Offsets (map pixels) from the robot to the maximum-range end of each logged beam."""
+        a = theta0 + self._beams * (2.0 * math.pi / n_rays)
+        r = max_range / self.world.frame.cell_size
+        return (np.stack([np.cos(a), -np.sin(a)], axis=1) * r).astype(np.float32)  # v points down
+
+    def _send_scans(self, index: list[rr.TimeColumn], robot_px: NDArray[np.float32]) -> None:
+        n = len(self._buf.step)
+        hit = self._hit[:n]
+        hits = self.px.of_xy(self._hit_xy[:n][hit])  # a copy: the buffers are reused
+        self.rec.send_columns(
+            "/world/scan/hits",
+            index,
+            rr.Points2D.columns(positions=hits).partition(hit.sum(axis=1)),
+        )
+        assert self._max_range_px is not None
+        ends = robot_px[:, None, :] + self._max_range_px[None, :, :]
+        self.rec.send_columns(
+            "/world/scan/max_range",
+            index,
+            rr.Points2D.columns(positions=ends[~hit]).partition((~hit).sum(axis=1)),
+        )
+
+    def _send_decisions(self) -> None:
+        dec = self._buf.decisions
+        if not dec:
+            return
+        rec, px, frame = self.rec, self.px, self.world.frame
+        steps = [s for s, _, _ in dec]
+        index = _time_columns(steps, [m for _, m, _ in dec])
+        ds = [d for _, _, d in dec]
+        n_path = np.array([len(d.path) for d in ds])
+        path_cells = np.concatenate([d.path for d in ds])
+        strips = _strips(px.of_cells(path_cells), n_path)
+        rec.send_columns("/world/plan/path", index, rr.LineStrips2D.columns(strips=strips))
+        goals = np.array([d.goal for d in ds], dtype=np.int64)
+        rec.send_columns(
+            "/world/plan/goal", index, rr.Points2D.columns(positions=px.of_cells(goals))
+        )
+        counts = np.array([len(d.candidates) for d in ds])
+        cand = np.concatenate([np.asarray(d.candidates, np.int64).reshape(-1, 2) for d in ds])
+        scores = np.concatenate([np.asarray(d.candidate_scores, np.float64) for d in ds])
+        colors = np.concatenate(
+            [score_colors(d.candidate_scores) if len(d.candidates) != 1 else _TOP for d in ds]
+        )
+        rec.send_columns(
+            "/world/plan/candidates",
+            index,
+            [
+                *rr.Points2D.columns(positions=px.of_cells(cand), colors=colors).partition(counts),
+                *rr.AnyValues.columns(score=scores).partition(counts),
+            ],
+        )
+        boxes = [px.box(d.window) for d in ds if d.window is not None]
+        rec.send_columns(
+            "/world/plan/window",
+            index,
+            rr.Boxes2D.columns(
+                centers=np.asarray([c for c, _ in boxes], np.float32).reshape(-1, 2),
+                half_sizes=np.asarray([h for _, h in boxes], np.float32).reshape(-1, 2),
+            ).partition([int(d.window is not None) for d in ds]),
+        )
+        # path lengths (metres) of all decisions at once: steps within each path
+        step_len = np.where(np.abs(np.diff(path_cells, axis=0)).sum(axis=1) == 2, math.sqrt(2), 1.0)
+        ends = np.cumsum(n_path) - 1
+        cum = np.concatenate([[0.0], np.cumsum(step_len)])
+        lengths_m = (cum[ends] - cum[ends - n_path + 1]) * frame.cell_size
+        goal_xy = frame.center_of(goals)
+        for (step, dmm, d), length, (x, y) in zip(dec, lengths_m, goal_xy.tolist(), strict=True):
+            text = (
+                f"step {step}: goal cell ({d.goal[0]}, {d.goal[1]}) at ({x:.2f}, {y:.2f}) m, "
+                f"score {d.score:.4g}, path {length:.2f} m, {len(d.candidates)} candidates"
+            )
+            text += "".join(f", {k}={v:.4g}" for k, v in d.info.items())
+            if d.fallback:
+                text += "; fell back to the nearest frontier outside the window"
+            self._buf.events.append((step, dmm, text, "WARN" if d.fallback else "INFO"))
+
+    def _send_events(self) -> None:
+        ev = self._buf.events  # decisions, in step order
+        if self._buf.end is not None:
+            ev.append(self._buf.end)
+        if not ev:
+            return
+        self.rec.send_columns(
+            "/events",
+            _time_columns([e[0] for e in ev], [e[1] for e in ev]),
+            rr.TextLog.columns(text=[e[2] for e in ev], level=[e[3] for e in ev]),
+        )
+
+    # ------------------------------------------------------------------ the end
+    def finish(self, result: EpisodeResult, document: dict[str, Any] | None = None) -> None:
+        """Send what is buffered, then the result as metadata (``/meta/result``, properties).
+
+        Parameters
+        ----------
+        result : EpisodeResult
+        document : dict, optional
+            The result document (:func:`darepro.results.result_document`); its curves are
+            left out of the metadata, since the recording holds them as time series.
+
+        """
+        self.flush()
+        doc = {k: v for k, v in (document or {}).items() if k != "curves"}
+        summary: dict[str, Any] = {
+            "d_T_m": result.d_T_m,
+            "steps": result.steps,
+            "plans": result.plans,
+            "termination": result.termination,
+            "fallbacks": result.fallbacks,
+            "known_interior_fraction": result.known_interior_fraction,
+        }
+        self.rec.send_property("result", rr.AnyValues(**summary))
+        lines = [f"| {k} | {v} |" for k, v in summary.items()]
+        text = "# Result\n\n| metric | value |\n|---|---|\n" + "\n".join(lines) + "\n"
+        if doc:
+            text += "\n```json\n" + json.dumps(doc, indent=1, default=str) + "\n```\n"
+        self.rec.log("/meta/result", rr.TextDocument(text, media_type="text/markdown"), static=True)
+
+
+def _time_columns(steps: ArrayLike, distance_mm: ArrayLike) -> list[rr.TimeColumn]:
+    """Return the two timelines of a column: moves made, distance travelled (mm)."""
+    return [
+        rr.TimeColumn("step", sequence=np.asarray(steps, dtype=np.int64)),
+        rr.TimeColumn("distance_mm", sequence=np.asarray(distance_mm, dtype=np.int64)),
+    ]
+
+
+# ---------------------------------------------------------------------- files
+
+
+def check_record_path(path: str | Path, what: str = "--record") -> Path:
+    """Return ``path`` if a recording can be written there, else raise :class:`RecordingError`.
+
+    The name must end in ``.rrd``, must not be a directory, and its directory must exist or
+    be creatable; and the ``RERUN`` environment variable must not turn Rerun off (Rerun would
+    then silently write nothing).
+    """
+    p = Path(path)
+    if p.suffix != ".rrd":
+        raise RecordingError(f"{what}: {str(p)!r} must end in .rrd (a Rerun recording)")
+    if p.is_dir():
+        raise RecordingError(f"{what}: {str(p)!r} is a directory; expected a file name")
+    parent = p.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise RecordingError(f"{what}: cannot create {str(p)!r}: {str(parent)!r} is not writable")
+    if rerun_disabled_by_environment():
+        raise RecordingError(
+            f"{what}: the environment sets RERUN={os.environ['RERUN']!r}, which makes Rerun "
+            f"write nothing; unset RERUN to write {str(p)!r}"
+        )
+    return p
+
+
+def rerun_disabled_by_environment() -> bool:
+    """Whether the ``RERUN`` environment variable turns Rerun off (``off``, ``0``, ``false``)."""
+    return os.environ.get("RERUN", "").strip().lower() in {"0", "off", "false", "no"}
+
+
+@contextlib.contextmanager
+def open_recording(
+    path: str | Path,
+    blueprint: rrb.Blueprint | None = None,
+    what: str = "--record",
+) -> Iterator[rr.RecordingStream]:
+    """Open a Rerun file stream that becomes ``path`` only when the block ends normally.
+
+    The stream writes to a hidden temporary file beside ``path`` (``.NAME.rrd.XXXX.part``);
+    on success it is closed and renamed to ``path``, on any exception it is removed, so a
+    file named ``path`` is always complete. A process killed outright leaves at most the
+    ``.part`` file.
+
+    Raises
+    ------
+    RecordingError
+        For a bad path, or when ``RERUN=off`` in the environment would make Rerun silently
+        write nothing.
+
+    """
+    p = check_record_path(path, what)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.parent / f".{p.name}.{secrets.token_hex(6)}.part"  # Rerun creates it
+    stream = rr.RecordingStream(APPLICATION_ID, send_properties=False)
+    try:
+        if not stream.is_enabled():  # type: ignore[misc]
+            raise RecordingError(f"{what}: Rerun is disabled; cannot write {str(p)!r}")
+        stream.save(tmp, default_blueprint=blueprint if blueprint is not None else map_blueprint())
+        yield stream
+        stream.flush()
+        stream.disconnect()
+        if tmp.stat().st_size == 0:
+            raise RecordingError(f"{what}: Rerun wrote nothing to {str(p)!r}")
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(Exception):
+            stream.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def record_episode(
+    path: str | Path,
+    episode: Episode,
+    settings: RecordingConfig | None = None,
+    observers: Iterable[Callable[[StepRecord], None]] = (),
+    start_index: int | None = None,
+    prediction_map: str | None = None,
+    what: str = "--record",
+) -> EpisodeResult:
+    """Run ``episode`` to the end, recording it to ``path`` (see :func:`open_recording`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.rrd`` file to write; with ``settings.enabled`` false nothing is written.
+    episode : Episode
+        A fresh episode (not yet run).
+    settings : RecordingConfig, optional
+    observers : iterable of callables
+        Further observers of every step (a progress bar, ...).
+    start_index, prediction_map
+        Stored in the recording's result metadata, as in ``result.json``.
+
+    Returns
+    -------
+    EpisodeResult
+
+    """
+    cfg = settings or RecordingConfig()
+    obs = list(observers)
+    if not cfg.enabled:
+        for record in episode.run():
+            for o in obs:
+                o(record)
+        assert episode.result is not None
+        return episode.result
+    with open_recording(path, what=what) as stream:
+        c = episode.config
+        where = f"start {start_index}" if start_index is not None else f"cell {episode.start}"
+        title = f"{c.planner.name} on {episode.world.walls.name}, {where}, seed {c.seed}"
+        recorder = EpisodeRecorder(stream, episode.world, episode.start, c, cfg, title)
+        for record in episode.run():
+            recorder(record)
+            for o in obs:
+                o(record)
+        res = episode.result
+        assert res is not None
+        doc = result_document(
+            res, episode.world, episode.start, episode.config, start_index, prediction_map
+        )
+        recorder.finish(res, doc)
+    return res
