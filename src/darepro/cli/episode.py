@@ -11,6 +11,12 @@ from tqdm import tqdm
 
 from darepro.config import load_episode_config
 from darepro.errors import ConfigError
+from darepro.recording import (
+    RecordingConfig,
+    check_record_path,
+    record_episode,
+    recording_config,
+)
 from darepro.results import result_document, write_result
 from darepro.sim.episode import Episode, StepRecord
 from darepro.sim.planners import get_planner
@@ -59,7 +65,45 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-steps", type=int, default=None, help="step budget")
     p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    rec = p.add_argument_group("recording (see README, Recordings)")
+    rec.add_argument(
+        "--record",
+        type=Path,
+        metavar="FILE.rrd",
+        help="also write a Rerun recording of the episode (view it with 'darepro view')",
+    )
+    rec.add_argument(
+        "--record-grid-every",
+        type=int,
+        metavar="K",
+        help="log the occupancy grid at every K-th step that changed the map "
+        f"(default {RecordingConfig().grid_every}); larger K, smaller file",
+    )
+    rec.add_argument(
+        "--record-ray-stride",
+        type=int,
+        metavar="K",
+        help=f"log every K-th lidar beam (default {RecordingConfig().ray_stride})",
+    )
     p.set_defaults(func=run)
+
+
+def recording_settings(args: argparse.Namespace) -> RecordingConfig | None:
+    """Return the validated recording settings of ``--record*``, or None without ``--record``."""
+    extra = {"grid_every": args.record_grid_every, "ray_stride": args.record_ray_stride}
+    if args.record is None:
+        given = [f"--record-{k.replace('_', '-')}" for k, v in extra.items() if v is not None]
+        if given:
+            raise ConfigError(f"{', '.join(given)}: only used with --record FILE.rrd")
+        return None
+    check_record_path(args.record)
+    for key, value in extra.items():
+        try:
+            recording_config({key: value})
+        except ConfigError as exc:
+            flag = f"--record-{key.replace('_', '-')}"
+            raise ConfigError(str(exc).replace(f"recording.{key}", flag)) from None
+    return recording_config(extra)
 
 
 def _parse_xy(text: str) -> tuple[float, float]:
@@ -122,9 +166,10 @@ class Progress:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the episode."""
+    """Run the episode (and record it with ``--record``)."""
     if args.planner is not None:
         get_planner(args.planner)  # an unknown name fails here, listing the valid ones
+    record = recording_settings(args)
     config = load_episode_config(
         args.config,
         seed=args.seed,
@@ -138,11 +183,14 @@ def run(args: argparse.Namespace) -> int:
         prediction_world = load_world(args.prediction_map, config, like=world)
     episode = Episode(world, start, config, prediction_world)
     progress = Progress(world, disable=args.quiet)
-    for rec in episode.run():
-        progress(rec)
+    pred = str(args.prediction_map) if args.prediction_map is not None else None
+    if record is not None:
+        record_episode(args.record, episode, record, [progress], k, pred)
+    else:
+        for rec in episode.run():
+            progress(rec)
     assert episode.result is not None
     res = episode.result
-    pred = str(args.prediction_map) if args.prediction_map is not None else None
     write_result(
         args.out / "result.json", result_document(res, world, start, config, k, prediction_map=pred)
     )
