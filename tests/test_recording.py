@@ -460,5 +460,6 @@ def test_web_viewer_listens_on_localhost_only(nf_room):
         assert {port, grpc} <= {a.port for a in listening}
         assert {a.ip for a in listening} == {"127.0.0.1"}
     finally:
-        proc.terminate()
+        for q in [*psutil.Process(proc.pid).children(recursive=True), proc]:
+            q.terminate()
         proc.wait(timeout=10)

@@ -1,7 +1,7 @@
 """``darepro view``: open an episode recording in the Rerun viewer (native or web).
 
-The viewer is the ``rerun`` binary of the rerun-sdk wheel, started as
-``python -m rerun_cli`` so that it is found without the virtual environment on ``PATH``.
+The viewer is the ``rerun`` binary of the rerun-sdk wheel (package ``rerun_cli``), run by
+its path, so that it is found without the virtual environment on ``PATH``.
 Every server it starts (the native viewer's own gRPC port, and for ``--web`` the web page
 and the gRPC proxy) is bound to 127.0.0.1: Rerun binds every interface by default.
 """
@@ -55,13 +55,13 @@ def viewer_command(
 ) -> list[str]:
     """Return the command line that opens ``recording`` (see the module docstring).
 
-    >>> viewer_command(Path("ep.rrd"))[3:]
+    >>> viewer_command(Path("ep.rrd"))[-5:]
     ['ep.rrd', '--bind', '127.0.0.1', '--port', '9876']
-    >>> viewer_command(Path("ep.rrd"), web=True)[3:]  # doctest: +NORMALIZE_WHITESPACE
+    >>> viewer_command(Path("ep.rrd"), web=True)[-8:]  # doctest: +NORMALIZE_WHITESPACE
     ['--serve-web', 'ep.rrd', '--bind', '127.0.0.1', '--web-viewer-port', '9090',
      '--port', '9876']
     """
-    base = [sys.executable, "-m", "rerun_cli"]
+    base = rerun_executable()
     if web:
         return [
             *base,
@@ -75,6 +75,16 @@ def viewer_command(
             str(grpc_port),
         ]
     return [*base, str(recording), "--bind", LOCALHOST, "--port", str(grpc_port)]
+
+
+def rerun_executable() -> list[str]:
+    """Return the command that starts the wheel's ``rerun`` binary."""
+    import rerun_cli
+
+    exe = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform == "win32" else "rerun")
+    if exe.is_file():
+        return [str(exe)]
+    return [sys.executable, "-m", "rerun_cli"]  # other layouts (macOS app bundle)
 
 
 def web_url(port: int, grpc_port: int) -> str:
