@@ -101,7 +101,7 @@ def test_console_script_runs(room_map, tmp_path):
         text=True,
         check=True,
     )
-    assert proc.stdout.startswith("nf")
+    assert {line.split()[0] for line in proc.stdout.splitlines()} >= {"nf", "da"}
 
 
 def test_prediction_map_is_recorded(room_map, tmp_path):

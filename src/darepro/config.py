@@ -80,6 +80,16 @@ class PathConfig:
             le=1000,
         ),
     )
+    local_margin_m: float = field(
+        default=5.0,
+        metadata=spec(
+            "margin around the local window inside which the local planners search the "
+            "robot's paths to the window's frontiers",
+            unit="m",
+            ge=0.0,
+            le=1000.0,
+        ),
+    )
 
 
 @dataclass(frozen=True)

@@ -153,11 +153,13 @@ class PathSearch:
         self._seen = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=np.int64)
         self._settled = np.zeros(n, dtype=np.int64)
-        cap = 8 * n + 16
+        self._grow_heap(n + 16)
+        self._stamp = 0
+
+    def _grow_heap(self, cap: int) -> None:
         self._hk1 = np.zeros(cap, dtype=np.float64)
         self._hk2 = np.zeros(cap, dtype=np.int64)
         self._hk3 = np.zeros(cap, dtype=np.int64)
-        self._stamp = 0
 
     def search(
         self,
@@ -167,6 +169,8 @@ class PathSearch:
         targets: NDArray[np.bool_] | None = None,
         stop_after: int = 0,
         max_length: float = math.inf,
+        stop_mask: NDArray[np.bool_] | None = None,
+        region: tuple[int, int, int, int] | None = None,
     ) -> SearchResult:
         """Run Dijkstra's algorithm from ``source`` over ``passable`` cells.
 
@@ -181,9 +185,14 @@ class PathSearch:
         targets : ndarray of shape (H, W), bool, optional
             Cells whose settling is counted.
         stop_after : int
-            Stop once this many targets are settled (0: never stop early).
+            Stop once this many cells of ``stop_mask`` are settled (0: never stop early).
         max_length : float
             Stop before settling a cell farther than this, cells.
+        stop_mask : ndarray of shape (H, W), bool, optional
+            Cells counted for ``stop_after``; defaults to ``targets``.
+        region : tuple of int, optional
+            ``(r0, r1, c0, c1)``: half-open bounds the search may not leave (default: the
+            whole grid), which caps its cost.
 
         Returns
         -------
@@ -191,31 +200,40 @@ class PathSearch:
 
         """
         h, w = self.shape
-        self._stamp += 1
+        r0, r1, c0, c1 = region if region is not None else (0, h, 0, w)
         tgt = targets.ravel() if targets is not None else np.zeros(0, dtype=np.bool_)
+        stop = stop_mask.ravel() if stop_mask is not None else tgt
         src = source[0] * w + source[1]
-        n_settled, _ = _dijkstra_kernel(
-            passable.ravel(),
-            penalty.ravel(),
-            tgt,
-            h,
-            w,
-            src,
-            stop_after,
-            max_length,
-            self._stamp,
-            self._n_orth,
-            self._n_diag,
-            self._pen,
-            self._pred,
-            self._seen,
-            self._done,
-            self._settled,
-            self._hk1,
-            self._hk2,
-            self._hk3,
-            NEIGHBOURS_8,
-        )
+        while True:
+            self._stamp += 1
+            n_settled = _dijkstra_kernel(
+                passable.ravel(),
+                penalty.ravel(),
+                stop,
+                w,
+                max(r0, 0),
+                min(r1, h),
+                max(c0, 0),
+                min(c1, w),
+                src,
+                stop_after,
+                max_length,
+                self._stamp,
+                self._n_orth,
+                self._n_diag,
+                self._pen,
+                self._pred,
+                self._seen,
+                self._done,
+                self._settled,
+                self._hk1,
+                self._hk2,
+                self._hk3,
+                NEIGHBOURS_8,
+            )
+            if n_settled >= 0:
+                break
+            self._grow_heap(2 * len(self._hk1))
         settled = self._settled[:n_settled].copy()
         found = settled[tgt[settled]] if targets is not None else np.zeros(0, dtype=np.int64)
         return SearchResult(
@@ -299,9 +317,12 @@ def _heap_pop(
 def _dijkstra_kernel(
     passable: NDArray[np.bool_],
     penalty: NDArray[np.int64],
-    targets: NDArray[np.bool_],
-    h: int,
+    stop: NDArray[np.bool_],
     w: int,
+    r0: int,
+    r1: int,
+    c0: int,
+    c1: int,
     src: int,
     stop_after: int,
     max_length: float,
@@ -317,9 +338,11 @@ def _dijkstra_kernel(
     hk2: NDArray[np.int64],
     hk3: NDArray[np.int64],
     nbr: NDArray[np.int64],
-) -> tuple[int, int]:  # pragma: no cover - compiled
+) -> int:  # pragma: no cover - compiled
+    """Return the number of settled cells, or -1 if the heap ran out of room."""
     sqrt2 = math.sqrt(2.0)
-    use_targets = targets.shape[0] > 0
+    cap = hk1.shape[0]
+    use_stop = stop.shape[0] > 0
     n_orth[src] = 0
     n_diag[src] = 0
     pen[src] = 0
@@ -344,7 +367,7 @@ def _dijkstra_kernel(
         done[u] = stamp
         settled[n_settled] = u
         n_settled += 1
-        if use_targets and targets[u]:
+        if use_stop and stop[u]:
             n_found += 1
             if stop_after > 0 and n_found >= stop_after:
                 break
@@ -353,7 +376,7 @@ def _dijkstra_kernel(
         for k in range(8):
             vr = ur + nbr[k, 0]
             vc = uc + nbr[k, 1]
-            if vr < 0 or vr >= h or vc < 0 or vc >= w:
+            if vr < r0 or vr >= r1 or vc < c0 or vc >= c1:
                 continue
             v = vr * w + vc
             if not passable[v] or done[v] == stamp:
@@ -367,10 +390,12 @@ def _dijkstra_kernel(
                 old = n_orth[v] + sqrt2 * n_diag[v]
                 if not (dv < old or (dv == old and pv < pen[v])):
                     continue
+            if size >= cap:
+                return -1
             seen[v] = stamp
             n_orth[v] = a
             n_diag[v] = b
             pen[v] = pv
             pred[v] = u
             size = _heap_push(hk1, hk2, hk3, size, dv, pv, v)
-    return n_settled, n_found
+    return n_settled

@@ -57,6 +57,8 @@ class RobotMap:
     ----------
     grid : ndarray of shape (H, W), uint8
         ``UNKNOWN`` / ``FREE`` / ``OCCUPIED``.
+    free : ndarray of shape (H, W), bool
+        ``grid == FREE``, kept up to date (paths search it).
     unobservable : ndarray of shape (H, W), bool
         Unknown cells that stopped counting for frontiers.
     frontier : ndarray of shape (H, W), bool
@@ -68,6 +70,7 @@ class RobotMap:
 
     def __init__(self, shape: tuple[int, int], clearance_cap: int) -> None:
         self.grid = np.zeros(shape, dtype=np.uint8)
+        self.free = np.zeros(shape, dtype=np.bool_)
         self.unobservable = np.zeros(shape, dtype=np.bool_)
         self.frontier = np.zeros(shape, dtype=np.bool_)
         self.clearance_cap = clearance_cap
@@ -84,6 +87,7 @@ class RobotMap:
         r, c = cell
         if self.grid[r, c] == UNKNOWN:
             self.grid[r, c] = FREE
+            self.free[r, c] = True
             self._refresh((r, r + 1, c, c + 1), free_changed=True)
 
     def observe(self, fp: Footprint, robot: tuple[int, int]) -> MapUpdate:
@@ -108,6 +112,7 @@ class RobotMap:
         new_occ = unknown & (ps == OCCUPIED)
         sub[new_free] = FREE
         sub[new_occ] = OCCUPIED
+        self.free[r0:r1, c0:c1] |= new_free
         fr, fc = np.nonzero(new_free)
         orr, occ = np.nonzero(new_occ)
         free_cells = np.stack([fr + r0, fc + c0], axis=1).astype(np.int64)
@@ -159,6 +164,8 @@ class RobotMap:
 
     def check_consistent(self) -> None:
         """Raise ``RuntimeError`` if a derived layer drifted from the grid (used by tests)."""
+        if not np.array_equal(self.free, self.grid == FREE):
+            raise RuntimeError("free layer out of step with the grid")
         if not np.array_equal(self.frontier, frontier_mask(self.grid, self.unobservable)):
             raise RuntimeError("frontier layer out of step with the grid")
         if int(self.frontier.sum()) != self.n_frontier:

@@ -114,6 +114,8 @@ class PlanningContext:
         targets: NDArray[np.bool_] | None = None,
         stop_after: int = 0,
         max_length: float = math.inf,
+        stop_mask: NDArray[np.bool_] | None = None,
+        region: tuple[int, int, int, int] | None = None,
     ) -> SearchResult:
         """Shortest paths from the robot through known free cells (see :mod:`~darepro.sim.paths`).
 
@@ -122,15 +124,27 @@ class PlanningContext:
         targets : ndarray of shape (H, W), bool, optional
             Defaults to the frontier cells.
         stop_after : int
-            Stop once this many targets are settled (0: settle everything reachable).
+            Stop once this many cells of ``stop_mask`` (default: the targets) are settled
+            (0: settle everything reachable).
         max_length : float
             Do not settle cells farther than this, cells.
+        stop_mask : ndarray of shape (H, W), bool, optional
+            Cells counted for ``stop_after``.
+        region : tuple of int, optional
+            ``(r0, r1, c0, c1)`` the search may not leave.
 
         """
         m = self.robot_map
         tgt = m.frontier if targets is None else targets
         return self.search.search(
-            self.robot, m.grid == FREE, m.penalty, tgt, stop_after=stop_after, max_length=max_length
+            self.robot,
+            m.free,
+            m.penalty,
+            tgt,
+            stop_after=stop_after,
+            max_length=max_length,
+            stop_mask=stop_mask,
+            region=region,
         )
 
     def decision_to(

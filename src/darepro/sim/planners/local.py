@@ -1,0 +1,151 @@
+"""What the local planners (distance advantage, information gain) share.
+
+Both score the frontier cells of the local window, using the oracle predictions of
+:mod:`darepro.sim.predictions`, and fall back to the nearest frontier outside the window
+when the window holds no reachable frontier (paper, Section IV).
+
+The robot's paths to the window's frontiers are searched inside the window grown by
+``config.path.local_margin_m`` (the *search region*), so the cost of a plan does not grow
+with the map. A path that would have to leave the region is not found; a frontier reached
+only that way is not a candidate. The first frontier the search settles is the global
+nearest one whenever its distance is smaller than the distance from the robot to the
+region's border (any path leaving the region is longer); otherwise a global nearest-frontier
+search decides (:func:`nearest_outside`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from darepro.grid import FREE
+from darepro.sim.paths import SearchResult
+from darepro.sim.planners.base import Decision, PlanningContext
+from darepro.sim.predictions import Window, local_window, predict, window_half_cells
+
+
+@dataclass(frozen=True, eq=False)
+class LocalView:
+    """The robot's surroundings at one planning step.
+
+    Parameters
+    ----------
+    window : Window
+        The local window.
+    predicted_grid : ndarray of shape window.shape, uint8
+        The robot's map over the window, completed by the predictor.
+    predicted : ndarray of shape window.shape, bool
+        Cells that were predicted (unknown to the robot).
+    search : SearchResult
+        Robot search over known free cells inside the search region; every frontier of
+        the window reachable inside the region is settled.
+    nearest : int or None
+        Flat index of the first frontier the search settled, None if none.
+    nearest_is_global : bool
+        Whether ``nearest`` is certainly the global nearest frontier (and its path the
+        global shortest path); see the module docstring.
+    candidates : ndarray of shape (K,), int64
+        Flat indices of the reachable frontier cells inside the window, in settle order
+        (increasing distance from the robot, ties as in :mod:`darepro.sim.paths`).
+    candidate_d : ndarray of shape (K,), float64
+        Their path lengths from the robot, cells.
+
+    """
+
+    window: Window
+    predicted_grid: NDArray[np.uint8]
+    predicted: NDArray[np.bool_]
+    search: SearchResult
+    nearest: int | None
+    nearest_is_global: bool
+    candidates: NDArray[np.int64]
+    candidate_d: NDArray[np.float64]
+
+    def to_window(self, flat: NDArray[np.int64], width: int) -> NDArray[np.int64]:
+        """Convert global flat indices to window cells ``(row, col)``, shape (K, 2)."""
+        f = np.asarray(flat, dtype=np.int64)
+        return np.stack([f // width - self.window.r0, f % width - self.window.c0], axis=-1)
+
+
+def local_view(ctx: PlanningContext) -> LocalView:
+    """Predict the window around the robot and search the robot's paths to its frontiers."""
+    cfg = ctx.config
+    m = ctx.robot_map
+    h, w = m.shape
+    cell = ctx.frame.cell_size
+    half = window_half_cells(cfg.prediction.window_m, cell)
+    win = local_window(ctx.robot, m.shape, half)
+    reg = local_window(ctx.robot, m.shape, half + int(math.ceil(cfg.path.local_margin_m / cell)))
+    pgrid, predicted = predict(
+        m.grid, ctx.services.prediction_world.occupied, win, cfg.prediction.c_p_cells
+    )
+    in_window = np.zeros(m.shape, dtype=np.bool_)
+    in_window[win.slices()] = m.frontier[win.slices()]
+    n_window = int(in_window.sum())
+    if n_window:
+        res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
+    else:
+        res = ctx.search_from_robot(stop_after=1, region=reg.bounds)
+    found = res.targets_found
+    nearest = int(found[0]) if len(found) else None
+    # Chebyshev distance from the robot to the nearest cell outside the region (a path
+    # leaving the region is at least that long); grid edges have no outside.
+    r, c = ctx.robot
+    sides = [r - reg.r0 + 1 if reg.r0 > 0 else math.inf, reg.r1 - r if reg.r1 < h else math.inf]
+    sides += [c - reg.c0 + 1 if reg.c0 > 0 else math.inf, reg.c1 - c if reg.c1 < w else math.inf]
+    border = min(sides)
+    nearest_is_global = nearest is not None and float(res.length(nearest)) < border
+    fr, fc = found // w, found % w
+    inside = (fr >= win.r0) & (fr < win.r1) & (fc >= win.c0) & (fc < win.c1)
+    cand = found[inside]
+    return LocalView(
+        window=win,
+        predicted_grid=pgrid,
+        predicted=predicted,
+        search=res,
+        nearest=nearest,
+        nearest_is_global=nearest_is_global,
+        candidates=cand,
+        candidate_d=res.length(cand),
+    )
+
+
+def passable_window(view: LocalView) -> NDArray[np.bool_]:
+    """Cells of the window that are known or predicted free."""
+    return np.asarray(view.predicted_grid == FREE)
+
+
+def prediction_patch(view: LocalView) -> NDArray[np.uint8]:
+    """Predicted cells over the window (``FREE``/``OCCUPIED``), ``UNKNOWN`` elsewhere."""
+    return np.where(view.predicted, view.predicted_grid, 0).astype(np.uint8)
+
+
+def nearest_outside(
+    ctx: PlanningContext, view: LocalView, info: dict[str, float] | None = None
+) -> Decision | None:
+    """Return the fallback decision: the nearest reachable frontier anywhere.
+
+    Uses the local search when its first frontier is certainly the global nearest,
+    otherwise a global nearest-frontier search. ``fallback`` is set; None when no frontier
+    is reachable at all.
+    """
+    if view.nearest is not None and view.nearest_is_global:
+        res, goal = view.search, view.nearest
+    else:
+        res = ctx.search_from_robot(stop_after=1)
+        if len(res.targets_found) == 0:
+            return None
+        goal = int(res.targets_found[0])
+    d = float(res.length(goal)) * ctx.frame.cell_size
+    return ctx.decision_to(
+        res,
+        goal,
+        score=-d,
+        fallback=True,
+        info={"d_m": d, **(info or {})},
+        window=view.window.bounds,
+        prediction=prediction_patch(view),
+    )

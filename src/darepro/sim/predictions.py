@@ -1,0 +1,142 @@
+"""The oracle map predictor (paper, Sections V-C and VII-A).
+
+Predictions complete the robot's map inside a square local window centred on the robot
+(30 x 30 m by default). Each unknown cell of the window takes its state from a *prediction
+environment* (the true environment by default; Table II uses the clean floor plan or an
+independently cluttered copy instead), but only if it lies within ``c_p`` cells, in
+straight-line distance between cell centres, of known space: ``c_p = 0`` predicts nothing,
+``c_p = inf`` the whole window. A predicted cell is occupied where the prediction
+environment's cell touches a wall, free elsewhere. Known cells are never overridden.
+
+The window of a robot in cell ``(r, c)`` spans rows ``r - h .. r + h`` and columns
+``c - h .. c + h`` (clipped to the grid), ``h = round(window_m / (2 * cell_size))``, so it is
+``2h + 1`` cells wide (121 cells, 30.25 m, at the defaults).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from darepro.grid import FREE, OCCUPIED, UNKNOWN
+
+
+@dataclass(frozen=True)
+class Window:
+    """Half-open cell bounds ``[r0, r1) x [c0, c1)`` of a local window."""
+
+    r0: int
+    r1: int
+    c0: int
+    c1: int
+
+    @property
+    def bounds(self) -> tuple[int, int, int, int]:
+        """``(r0, r1, c0, c1)``."""
+        return (self.r0, self.r1, self.c0, self.c1)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, cols)`` of the window."""
+        return (self.r1 - self.r0, self.c1 - self.c0)
+
+    def slices(self) -> tuple[slice, slice]:
+        """Index a full grid with these to get the window."""
+        return (slice(self.r0, self.r1), slice(self.c0, self.c1))
+
+    def contains(self, rc: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Return whether cells ``(row, col)`` (shape (K, 2)) lie in the window."""
+        rc = np.asarray(rc)
+        return (
+            (rc[..., 0] >= self.r0)
+            & (rc[..., 0] < self.r1)
+            & (rc[..., 1] >= self.c0)
+            & (rc[..., 1] < self.c1)
+        )
+
+
+def window_half_cells(window_m: float, cell_size: float) -> int:
+    """Half-width ``h`` of the local window in cells: ``round(window_m / (2 * cell_size))``."""
+    return int(round(window_m / (2.0 * cell_size)))
+
+
+def local_window(robot: tuple[int, int], shape: tuple[int, int], half: int) -> Window:
+    """Return the window of half-width ``half`` cells around ``robot``, clipped to ``shape``.
+
+    >>> local_window((2, 10), (20, 30), 3)
+    Window(r0=0, r1=6, c0=7, c1=14)
+    """
+    r, c = robot
+    return Window(
+        max(0, r - half), min(shape[0], r + half + 1), max(0, c - half), min(shape[1], c + half + 1)
+    )
+
+
+def predict(
+    grid: NDArray[np.uint8],
+    prediction_occupied: NDArray[np.bool_],
+    window: Window,
+    c_p: float,
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
+    """Return the robot's map over ``window`` completed by the oracle predictor.
+
+    Parameters
+    ----------
+    grid : ndarray of shape (H, W), uint8
+        The robot's map (not modified).
+    prediction_occupied : ndarray of shape (H, W), bool
+        Ground-truth occupancy of the prediction environment.
+    window : Window
+    c_p : float
+        Prediction range, cells (``0``: none; ``inf``: the whole window).
+
+    Returns
+    -------
+    predicted_grid : ndarray of shape window.shape, uint8
+        The window of ``grid`` with predicted cells set to ``FREE`` or ``OCCUPIED``.
+    predicted : ndarray of shape window.shape, bool
+        True where a cell unknown to the robot was predicted.
+
+    Examples
+    --------
+    >>> g = np.zeros((1, 6), np.uint8); g[0, 0] = FREE
+    >>> occ = np.zeros((1, 6), bool); occ[0, 3] = True
+    >>> p, m = predict(g, occ, Window(0, 1, 0, 6), c_p=3)
+    >>> p.tolist(), m.astype(int).tolist()
+    ([[1, 1, 1, 2, 0, 0]], [[0, 1, 1, 1, 0, 0]])
+
+    """
+    sl = window.slices()
+    out = grid[sl].copy()
+    unknown = out == UNKNOWN
+    if c_p <= 0.0 or not unknown.any():
+        return out, np.zeros(out.shape, dtype=np.bool_)
+    mask = unknown if math.isinf(c_p) else _within_range_of_known(grid, window, c_p) & unknown
+    occ = prediction_occupied[sl]
+    out[mask & occ] = OCCUPIED
+    out[mask & ~occ] = FREE
+    return out, mask
+
+
+def _within_range_of_known(
+    grid: NDArray[np.uint8], window: Window, c_p: float
+) -> NDArray[np.bool_]:
+    """Cells of ``window`` within ``c_p`` cells (centre to centre) of a known cell.
+
+    Known cells outside the window count too: the distance transform runs on the window
+    grown by ``ceil(c_p)`` cells.
+    """
+    h, w = grid.shape
+    m = int(math.ceil(c_p))
+    er0, er1 = max(0, window.r0 - m), min(h, window.r1 + m)
+    ec0, ec1 = max(0, window.c0 - m), min(w, window.c1 + m)
+    unknown = grid[er0:er1, ec0:ec1] == UNKNOWN
+    if unknown.all():
+        return np.zeros(window.shape, dtype=np.bool_)
+    d = ndimage.distance_transform_edt(unknown)
+    inner = d[window.r0 - er0 : window.r1 - er0, window.c0 - ec0 : window.c1 - ec0]
+    return np.asarray(inner <= c_p)

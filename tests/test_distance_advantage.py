@@ -1,0 +1,117 @@
+"""Distance advantage: exact branch and bound, and the situation of the paper's Fig. 2."""
+
+import numpy as np
+
+from darepro.config import EpisodeConfig, PlannerConfig
+from darepro.sim.episode import Episode
+from darepro.sim.planners import PlanningContext
+from darepro.sim.planners.distance_advantage import distance_advantage_exhaustive
+from darepro.sim.planners.local import local_view
+from darepro.world import load_world
+from darepro.world.mapfile import WallMap
+from darepro.world.truth import build_world
+
+ROOM = (0.0, 4.0, 2.5, 6.5)  # x0, x1, y0, y1 of the room
+
+
+def fig2_world():
+    """The situation of Fig. 2: a room behind a door to one side, a long corridor to the other.
+
+    The robot stands in a short east-west hallway (y 0-2.5). A few metres west, a 4 x 4 m
+    room opens north through a 1 m door (x 1.5-2.5). East, the hallway turns into a 40 m
+    corridor running south; its frontier, at the bend, is about 1.4 m nearer than the door.
+    """
+    segs = [
+        (0, 0, 0, 2.5),
+        (0, 2.5, 1.5, 2.5),
+        (2.5, 2.5, 10, 2.5),
+        (0, 2.5, 0, 6.5),
+        (0, 6.5, 4, 6.5),
+        (4, 6.5, 4, 2.5),
+        (0, 0, 7.5, 0),
+        (10, 2.5, 10, -40),
+        (7.5, 0, 7.5, -40),
+        (7.5, -40, 10, -40),
+    ]
+    cfg = EpisodeConfig()
+    w = build_world(WallMap(np.array(segs, float), "fig2"), cfg.grid, cfg.sensor.max_range_m)
+    start = tuple(int(v) for v in w.frame.cell_of((5.625, 1.125)))
+    return w, start
+
+
+def _first_goal(planner):
+    w, start = fig2_world()
+    ep = Episode(w, start, EpisodeConfig(planner=PlannerConfig(planner)))
+    it = ep.run()
+    rec = next(it)
+    return w, rec.decision, ep, it
+
+
+def _in_room(w, cells):
+    xy = w.frame.center_of(cells)
+    x0, x1, y0, y1 = ROOM
+    return (xy[..., 0] > x0) & (xy[..., 0] < x1) & (xy[..., 1] > y0) & (xy[..., 1] < y1)
+
+
+def test_fig2_nearest_frontier_takes_the_corridor():
+    w, d, _, _ = _first_goal("nf")
+    x, y = w.frame.center_of(d.goal)
+    assert x > 7.0 and y < 1.0  # at the bend into the corridor
+
+
+def test_fig2_distance_advantage_enters_the_room_first():
+    w, d, _, it = _first_goal("da")
+    _, d_nf, _, _ = _first_goal("nf")
+    x, y = w.frame.center_of(d.goal)
+    assert x < 3.0 and y > 2.0  # the door
+    assert d_nf.info["d_m"] < d.info["d_m"]  # although the corridor's frontier is nearer
+    room = _in_room(w, np.argwhere(w.interior))
+    room_cells = np.argwhere(w.interior)[room]
+    for rec in it:
+        if w.frame.center_of(rec.cell)[1] < -3.0:  # on its way down the corridor
+            known = rec.robot_map.grid[room_cells[:, 0], room_cells[:, 1]] != 0
+            assert known.mean() > 0.99
+            return
+    raise AssertionError("the robot never went down the corridor")
+
+
+def test_fig2_nearest_frontier_leaves_the_room_for_later():
+    w, start = fig2_world()
+    ep = Episode(w, start, EpisodeConfig(planner=PlannerConfig("nf")))
+    room_cells = np.argwhere(w.interior)[_in_room(w, np.argwhere(w.interior))]
+    for rec in ep.run():
+        if w.frame.center_of(rec.cell)[1] < -3.0:
+            known = rec.robot_map.grid[room_cells[:, 0], room_cells[:, 1]] != 0
+            assert known.mean() < 0.9
+            return
+    raise AssertionError("the robot never went down the corridor")
+
+
+def test_branch_and_bound_equals_exhaustive_search_on_the_office():
+    """At every 25th planning step of an office episode, the pruned argmax is the true one."""
+    cfg = EpisodeConfig(planner=PlannerConfig("da"), max_steps=1200)
+    w = load_world("maps/office.csv", cfg)
+    from darepro.world.starts import start_cells
+
+    start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[3])
+    ep = Episode(w, start, cfg)
+    checked = 0
+    plans = 0
+    for rec in ep.run():
+        if rec.decision is None or rec.decision.fallback:
+            continue
+        plans += 1
+        if plans % 25:
+            continue
+        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        view = local_view(ctx)
+        scores = distance_advantage_exhaustive(view, rec.cell, w.frame.shape[1])
+        finite = np.isfinite(scores)
+        best = int(np.flatnonzero(finite)[np.argmax(scores[finite])])
+        assert (
+            int(view.candidates[best])
+            == rec.decision.goal[0] * w.frame.shape[1] + rec.decision.goal[1]
+        )
+        assert rec.decision.score == np.float64(scores[best] * w.frame.cell_size)
+        checked += 1
+    assert checked >= 10

@@ -1,0 +1,67 @@
+import math
+
+import numpy as np
+import pytest
+
+from catalogue import world_of
+from darepro.grid import FREE, OCCUPIED, UNKNOWN
+from darepro.sim.predictions import Window, local_window, predict, window_half_cells
+
+
+def _partial_map(world, rng):
+    g = np.zeros(world.frame.shape, np.uint8)
+    known = rng.random(g.shape) < 0.3
+    g[known & world.occupied] = OCCUPIED
+    g[known & ~world.occupied] = FREE
+    return g
+
+
+def test_window_is_centred_and_clipped():
+    assert window_half_cells(30.0, 0.25) == 60
+    w = local_window((100, 100), (500, 500), 60)
+    assert (w.r1 - w.r0, w.c1 - w.c0) == (121, 121) and w.r0 == 40
+    assert local_window((5, 495), (500, 500), 60) == Window(0, 66, 435, 500)
+
+
+def test_c_p_zero_leaves_the_map_unchanged():
+    w, _ = world_of("pillared_hall")
+    g = _partial_map(w, np.random.default_rng(0))
+    win = local_window((20, 30), g.shape, 60)
+    out, mask = predict(g, w.occupied, win, 0.0)
+    assert np.array_equal(out, g[win.slices()]) and not mask.any()
+
+
+def test_c_p_inf_fills_the_whole_window_and_nothing_outside():
+    w, _ = world_of("corridor")  # 30 m long: a 10 m window covers a third of it
+    g = _partial_map(w, np.random.default_rng(1))
+    before = g.copy()
+    win = local_window((4, 60), g.shape, window_half_cells(10.0, 0.25))
+    out, mask = predict(g, w.occupied, win, math.inf)
+    assert np.array_equal(g, before)  # the robot's map is not modified
+    assert not (out == UNKNOWN).any()
+    truth = np.where(w.occupied, OCCUPIED, FREE)[win.slices()]
+    assert np.array_equal(out, truth)  # known cells are never wrong, the rest is the truth
+    assert mask.sum() == (before[win.slices()] == UNKNOWN).sum()
+
+
+@pytest.mark.parametrize("c_p", [1.0, 2.0, 5.0])
+def test_c_p_limits_predictions_to_the_range_of_known_space(c_p):
+    w, _ = world_of("pillared_hall")
+    g = np.zeros(w.frame.shape, np.uint8)
+    g[20, 20] = FREE  # a single known cell
+    win = local_window((20, 20), g.shape, 30)
+    _, mask = predict(g, w.occupied, win, c_p)
+    rr, cc = np.nonzero(mask)
+    d = np.hypot(rr + win.r0 - 20, cc + win.c0 - 20)
+    assert (
+        d.max() <= c_p
+        and mask.sum() == np.count_nonzero(np.hypot(*np.mgrid[-30:31, -30:31]) <= c_p) - 1
+    )
+
+
+def test_predictions_come_from_the_prediction_environment():
+    w, _ = world_of("small_room")
+    g = np.zeros(w.frame.shape, np.uint8)
+    other = np.zeros_like(w.occupied)  # a prediction environment with no walls
+    out, mask = predict(g, other, local_window((5, 5), g.shape, 50), math.inf)
+    assert (out == FREE).all() and mask.all()
