@@ -198,8 +198,16 @@ def map_blueprint() -> rrb.Blueprint:
             "/world/truth": rrb.EntityBehavior(visible=False),
         },
     )
+    everything = rrb.TimeRange(
+        start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.infinite()
+    )
     series = [
-        rrb.TimeSeriesView(name=name, origin=f"/metrics/{key}", plot_legend=rrb.Corner2D.LeftTop)
+        rrb.TimeSeriesView(
+            name=name,
+            origin=f"/metrics/{key}",
+            plot_legend=rrb.Corner2D.LeftTop,
+            axis_x=rrb.TimeAxis(view_range=everything),  # the whole episode, not a window
+        )
         for key, name in (
             ("coverage_m2", "coverage (m²)"),
             ("distance_m", "distance travelled (m)"),
