@@ -248,7 +248,7 @@ def windowed_planner():
         occ = ctx.services.prediction_world.occupied[win[0] : win[1], win[2] : win[3]]
         pred = np.where(unknown, np.where(occ, OCCUPIED, FREE), UNKNOWN).astype(np.uint8)
         pick = int(res.targets_found[0])
-        fallback = not inside.any()
+        fallback = not inside.any() or ctx.step % 5 == 3  # also some forced fallbacks
         return ctx.decision_to(
             res,
             pick,
@@ -290,7 +290,10 @@ def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     assert np.allclose(centres[0][0], centre)
     assert np.allclose(rec.values("/world/plan/window", "Boxes2D:half_sizes")[0][0], half)
     levels = rec.values("/events", "TextLog:level")
-    assert (["WARN"] in levels) == (res.fallbacks > 0)
+    assert res.fallbacks > 0 and levels.count(["WARN"]) == res.fallbacks
+    # a plan without predictions after one with them hides them (a 1 x 1 transparent patch)
+    sizes = [len(p[0]) for p in preds]
+    assert 1 in sizes and len(preds) <= res.plans
     assert "gain=1.5" in rec.values("/events", "TextLog:text")[0][0]
 
 

@@ -28,8 +28,9 @@ grids, robot and paths therefore line up.
   ``/world/plan/prediction``, and a line in the ``/events`` text log (goal, score,
   fallback, termination).
 
-Per-step data is buffered and sent in columns (``send_columns``) every ``flush_steps`` steps:
-one ``log`` call costs tens of microseconds, as much as a whole simulator step.
+All per-step and per-plan data is buffered and sent in columns (``send_columns``) every
+``flush_steps`` steps: one ``log`` call costs tens of microseconds (an image, about half a
+millisecond), as much as a whole simulator step.
 """
 
 from __future__ import annotations
@@ -75,6 +76,10 @@ CLASSES: tuple[tuple[int, str, tuple[int, int, int, int]], ...] = (
 predicted cells 5-6."""
 
 FRONTIER, UNOBSERVABLE, PREDICTED_FREE, PREDICTED_OCCUPIED = 3, 4, 5, 6
+
+_PREDICTION_CLASSES = np.array([0, PREDICTED_FREE, PREDICTED_OCCUPIED], dtype=np.uint8)
+"""Class of each value of :attr:`Decision.prediction` (UNKNOWN, FREE, OCCUPIED)."""
+_NO_PATCH = np.zeros((1, 1), dtype=np.uint8)
 
 _SCORE_RAMP = np.array(  # perceptually ordered, dark (low score) to bright (high score)
     [(68, 1, 84), (59, 82, 139), (33, 145, 140), (94, 201, 98), (253, 231, 37)], dtype=np.float64
@@ -271,6 +276,9 @@ class _Buffer:
     decisions: list[tuple[int, int, Decision]] = field(default_factory=list)
     events: list[tuple[int, int, str, str]] = field(default_factory=list)
     grid_time: list[tuple[int, int]] = field(default_factory=list)
+    predictions: list[tuple[int, int, float, float, NDArray[np.uint8]]] = field(
+        default_factory=list
+    )
     end: tuple[int, int, str, str] | None = None
 
 
@@ -389,6 +397,11 @@ class EpisodeRecorder:
             strips_style = rr.LineStrips2D.from_fields(radii=radius, colors=color, draw_order=order)
             rec.log(path, strips_style, static=True)
         rec.log(
+            "/world/plan/prediction",
+            rr.SegmentationImage.from_fields(draw_order=2.0),
+            static=True,
+        )
+        rec.log(
             "/world/plan/window",
             rr.Boxes2D.from_fields(radii=0.4, colors=(255, 220, 0), draw_order=3.0),
             static=True,
@@ -425,7 +438,7 @@ class EpisodeRecorder:
         self._hit_xy[i] = sc.hit_xy[::k]
         if record.decision is not None:
             b.decisions.append((step, dmm, record.decision))
-            self._log_prediction(step, dmm, record.decision)
+            self._buffer_prediction(step, dmm, record.decision)
         ended = record.termination is not None
         if ended:
             b.end = (step, dmm, f"step {step}: episode ends: {record.termination}", "INFO")
@@ -458,26 +471,21 @@ class EpisodeRecorder:
         self._buf.grid_time.append((step, dmm))
         self._pending_grid = 0
 
-    def _log_prediction(self, step: int, dmm: int, d: Decision) -> None:
-        """Log the decision's predicted cells now (rare and large: not worth buffering)."""
-        path = "/world/plan/prediction"
+    def _buffer_prediction(self, step: int, dmm: int, d: Decision) -> None:
+        """Buffer the decision's predicted cells as a patch placed over its window.
+
+        A decision without predictions after one with them gets a 1 x 1 transparent patch,
+        so the old prediction does not stay on screen.
+        """
         if d.prediction is None or d.window is None:
             if self._had_prediction:
-                self._set_time(step, dmm)
-                self.rec.log(path, rr.Clear(recursive=False))
+                self._buf.predictions.append((step, dmm, 0.0, 0.0, _NO_PATCH))
                 self._had_prediction = False
             return
         _, r1, c0, _ = d.window
-        patch = np.zeros(d.prediction.shape, dtype=np.uint8)
-        patch[d.prediction == 1] = PREDICTED_FREE
-        patch[d.prediction == 2] = PREDICTED_OCCUPIED
-        self._set_time(step, dmm)
+        patch = _PREDICTION_CLASSES[d.prediction[::-1]]  # flipped like the grid
         h = self.world.frame.shape[0]
-        self.rec.log(
-            path,
-            rr.Transform3D(translation=[c0, h - r1, 0.0]),
-            rr.SegmentationImage(patch[::-1], draw_order=2.0),
-        )
+        self._buf.predictions.append((step, dmm, float(c0), float(h - r1), patch))
         self._had_prediction = True
 
     def _set_time(self, step: int, dmm: int) -> None:
@@ -503,9 +511,35 @@ class EpisodeRecorder:
             self._last_cell = b.cell[-1]
             self._send_scans(index, robot)
             self._send_decisions()
+            self._send_predictions()
             self._send_events()
         self._send_grid()
         self._buf = _Buffer()
+
+    def _send_predictions(self) -> None:
+        pred = self._buf.predictions
+        if not pred:
+            return
+        patches = [p[4] for p in pred]
+        flat = np.concatenate([p.reshape(-1) for p in patches])  # a fresh array: shared below
+        buffers = pa.ListArray.from_arrays(
+            _offsets([p.size for p in patches]),
+            pa.Array.from_buffers(pa.uint8(), flat.size, [None, pa.py_buffer(flat)]),
+            type=rr.components.ImageBufferBatch._ARROW_DATATYPE,
+        )
+        formats = [
+            rr.components.ImageFormat(width=p.shape[1], height=p.shape[0], channel_datatype="U8")
+            for p in patches
+        ]
+        translation = np.array([(p[2], p[3], 0.0) for p in pred], dtype=np.float32)
+        self.rec.send_columns(
+            "/world/plan/prediction",
+            _time_columns([p[0] for p in pred], [p[1] for p in pred]),
+            [
+                *rr.SegmentationImage.columns(buffer=buffers, format=formats),
+                *rr.Transform3D.columns(translation=translation),
+            ],
+        )
 
     def _send_grid(self) -> None:
         times = self._buf.grid_time
