@@ -70,3 +70,41 @@ def test_contract_on_every_planner_and_map(planner, name):
     assert a.termination == "no_reachable_frontier"
     assert a.known_interior_fraction >= 0.99
     assert np.array_equal(a.trajectory, b.trajectory)
+
+
+def _corridor_with_far_frontier():
+    """A 2 x 60 m corridor, all known but its last metre: the only frontier is ~58 m away."""
+    from darepro.sim.robot_map import RobotMap
+    from darepro.world.mapfile import WallMap
+    from darepro.world.truth import build_world
+
+    seg = np.array([[0, 0, 60, 0], [60, 0, 60, 2], [60, 2, 0, 2], [0, 2, 0, 0]], float)
+    cfg = EpisodeConfig()
+    w = build_world(WallMap(seg, "long"), cfg.grid, cfg.sensor.max_range_m)
+    m = RobotMap(w.frame.shape, cfg.path.clearance_cap_cells)
+    from darepro.grid import FREE, OCCUPIED
+    from darepro.sim.mapping import Footprint
+
+    patch = np.where(w.occupied, OCCUPIED, FREE).astype(np.uint8)
+    xs = w.frame.center_of(np.argwhere(np.ones(w.frame.shape, bool)))[:, 0].reshape(w.frame.shape)
+    patch[xs > 59.0] = 0  # the far end is still unknown
+    start = tuple(int(v) for v in w.frame.cell_of((1.125, 1.125)))
+    m.observe(Footprint(patch, 0, 0), start)
+    return w, m, start, cfg
+
+
+@pytest.mark.parametrize("planner", _builtin())
+def test_a_far_frontier_outside_the_window_is_still_chosen(planner):
+    """No planner may end the episode while a frontier is reachable, however far."""
+    from darepro.sim.episode import Episode
+    from darepro.sim.planners import PlanningContext
+
+    w, m, start, cfg = _corridor_with_far_frontier()
+    cfg = EpisodeConfig(planner=PlannerConfig(planner))
+    assert m.n_frontier > 0
+    ep = Episode(w, start, cfg)
+    ctx = PlanningContext(start, m, w.frame, cfg, ep.services, 0)
+    decision = get_planner(planner).bind(cfg.planner.params)(ctx)
+    assert decision is not None
+    assert w.frame.center_of(decision.goal)[0] > 55.0
+    assert decision.path_length_cells * w.frame.cell_size > 50.0

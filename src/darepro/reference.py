@@ -159,3 +159,71 @@ def path_lengths_reference(
     mcp = MCP_Geometric(costs, fully_connected=True)
     dist, _ = mcp.find_costs([source])
     return np.asarray(dist)
+
+
+def naive_footprint_reference(
+    occluders: NDArray[np.bool_],
+    cell: tuple[int, int],
+    p: int,
+    n_rays: int,
+    theta0: float,
+    max_range_cells: float,
+) -> NDArray[np.bool_]:
+    """Cells crossed by ``n_rays`` rays from the centre of ``cell``, a plain grid traversal.
+
+    Each ray walks from cell boundary to cell boundary (Amanatides and Woo) until it leaves
+    the range, the ``(2p+1)^2`` patch or the grid, or has entered an occupied cell.
+
+    Returns
+    -------
+    ndarray of shape (2p+1, 2p+1), bool
+
+    """
+    h, w = occluders.shape
+    r, c = cell
+    out = np.zeros((2 * p + 1, 2 * p + 1), dtype=bool)
+    out[p, p] = True
+    for k in range(n_rays):
+        a = theta0 + 2.0 * math.pi * k / n_rays
+        dx, dy = math.cos(a), math.sin(a)
+        cx = cy = 0
+        tx = 0.5 / abs(dx) if dx else math.inf
+        ty = 0.5 / abs(dy) if dy else math.inf
+        while True:
+            if tx < ty:
+                t, cx, tx = tx, cx + (1 if dx > 0 else -1), tx + 1.0 / abs(dx)
+            else:
+                t, cy, ty = ty, cy + (1 if dy > 0 else -1), ty + 1.0 / abs(dy)
+            if t >= max_range_cells or abs(cx) > p or abs(cy) > p:
+                break
+            if not (0 <= r + cy < h and 0 <= c + cx < w):
+                break
+            out[cy + p, cx + p] = True
+            if occluders[r + cy, c + cx]:
+                break
+    return out
+
+
+def path_gain_reference(
+    path_cells: list[tuple[int, int]],
+    footprint_of: dict[tuple[int, int], NDArray[np.bool_]],
+    unknown: NDArray[np.bool_],
+    p: int,
+    stride: int,
+) -> int:
+    """Return the gain of one path by plain sets.
+
+    The gain is the number of unknown cells in the union of the footprints at every
+    ``stride``-th cell after the first, and at the last, each counted once.
+    """
+    seen: set[tuple[int, int]] = set()
+    h, w = unknown.shape
+    for depth, cell in enumerate(path_cells):
+        if depth == 0 or (depth % stride and depth != len(path_cells) - 1):
+            continue
+        fp = footprint_of[cell]
+        for i, j in zip(*np.nonzero(fp), strict=True):
+            rr, cc = cell[0] - p + int(i), cell[1] - p + int(j)
+            if 0 <= rr < h and 0 <= cc < w and unknown[rr, cc]:
+                seen.add((rr, cc))
+    return len(seen)

@@ -142,4 +142,4 @@ def planner_names() -> list[str]:
 
 def _load_builtin() -> None:
     # The built-in planners register themselves on import.
-    from darepro.sim.planners import distance_advantage, nearest  # noqa: F401
+    from darepro.sim.planners import distance_advantage, information_gain, nearest  # noqa: F401

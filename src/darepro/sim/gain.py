@@ -1,0 +1,872 @@
+"""Information gain along paths: what following a path would reveal (paper, eq. 4).
+
+The gain ``G(s, t)`` of frontier ``t`` is the number of cells, unknown to the robot now,
+that the scans taken along the shortest path from ``s`` to ``t`` would make known: the
+*union* of the scans' footprints, counted once, not only the scan at ``t``. Two estimators
+of a scan's footprint:
+
+* **true** (:func:`true_footprint`): the real would-be scan against the true environment,
+  through the same lidar and conservative mapping as the episode, so the footprint is
+  exactly what the robot would map from there. It depends only on the viewpoint, so each is
+  computed once per episode and cached.
+* **naive** (:func:`naive_footprint`): rays cast on the robot's map with predictions
+  applied, unknown cells treated as empty (they do not occlude); every cell a ray crosses,
+  up to and including the first occupied one within range, counts. Cached per viewpoint and
+  recomputed when an occluder within range changes.
+
+Footprints are bit masks, one 64-bit word per row of the ``(2P+1) x (2P+1)`` patch around
+the viewpoint (``P`` = sensor range in cells, plus one). :func:`tree_gains` walks the
+shortest-path tree of all candidate paths depth first, OR-ing footprints into a union and
+undoing them on the way back, so every candidate's gain costs only the nodes of its own
+branch. Gain is evaluated at every ``stride``-th cell of a path (counted from the robot,
+which has just scanned) and at its goal; ``stride = 1`` is exact.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from darepro.config import SensorConfig
+from darepro.grid import OCCUPIED, UNKNOWN, GridFrame
+from darepro.sim.lidar import _scan_kernel, beam_directions, scan
+from darepro.sim.mapping import _footprint_kernel, certification_table, footprint, patch_radius
+from darepro.world.truth import World
+
+
+def bits_of_patch(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
+    """Pack a ``(n, n)`` boolean patch (``n <= 64``) into ``n`` row words, bit ``j`` = column ``j``.
+
+    >>> bits_of_patch(np.array([[1, 0, 1], [0, 1, 0]], bool)).tolist()
+    [5, 2]
+    """
+    n = mask.shape[1]
+    weights = np.left_shift(np.uint64(1), np.arange(n, dtype=np.uint64))
+    return (mask.astype(np.uint64) * weights).sum(axis=1, dtype=np.uint64)
+
+
+def true_footprint(
+    world: World, cell: tuple[int, int], theta0: float, sensor: SensorConfig
+) -> NDArray[np.uint64]:
+    """Return the cells a real scan from ``cell`` would certify, as patch row words."""
+    sc = scan(world.index, world.frame.center_of(cell), theta0, sensor)
+    fp = footprint(sc, world.frame)
+    return bits_of_patch(fp.patch != UNKNOWN)
+
+
+def naive_footprint(
+    occluders: NDArray[np.bool_],
+    cell: tuple[int, int],
+    p: int,
+    n_rays: int,
+    theta0: float,
+    max_range_cells: float,
+) -> NDArray[np.uint64]:
+    """Return the cells rays cast from the centre of ``cell`` would cross, as patch row words.
+
+    Parameters
+    ----------
+    occluders : ndarray of shape (H, W), bool
+        Occupied cells (known, or predicted); everything else lets rays through.
+    cell : tuple of int
+        The viewpoint.
+    p : int
+        Patch half-size, cells.
+    n_rays : int
+        Rays evenly spaced over 360 degrees.
+    theta0 : float
+        Angle of ray 0, radians.
+    max_range_cells : float
+        Range, cells.
+
+    Returns
+    -------
+    ndarray of shape (2p+1,), uint64
+        Row words of the crossed cells (the first occupied cell on a ray included; cells
+        outside the grid never).
+
+    """
+    out = np.zeros(2 * p + 1, dtype=np.uint64)
+    _cast_rays(occluders, cell[0], cell[1], p, n_rays, theta0, max_range_cells, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _cast_rays(
+    occ: NDArray[np.bool_],
+    r: int,
+    c: int,
+    p: int,
+    n_rays: int,
+    theta0: float,
+    rng: float,
+    out: NDArray[np.uint64],
+) -> None:  # pragma: no cover - compiled
+    """Amanatides-Woo traversal of each ray from the centre of cell (r, c), into row words."""
+    h, w = occ.shape
+    one = np.uint64(1)
+    out[p] |= one << np.uint64(p)
+    for k in range(n_rays):
+        a = theta0 + 2.0 * math.pi * k / n_rays
+        dx = math.cos(a)
+        dy = math.sin(a)
+        cx = 0  # offsets from the viewpoint cell
+        cy = 0
+        step_x = 1 if dx > 0 else -1
+        step_y = 1 if dy > 0 else -1
+        t_max_x = (0.5 / abs(dx)) if dx != 0 else math.inf
+        t_max_y = (0.5 / abs(dy)) if dy != 0 else math.inf
+        t_dx = (1.0 / abs(dx)) if dx != 0 else math.inf
+        t_dy = (1.0 / abs(dy)) if dy != 0 else math.inf
+        while True:
+            if t_max_x < t_max_y:
+                t = t_max_x
+                cx += step_x
+                t_max_x += t_dx
+            else:
+                t = t_max_y
+                cy += step_y
+                t_max_y += t_dy
+            if t >= rng or abs(cx) > p or abs(cy) > p:
+                break
+            rr = r + cy
+            cc = c + cx
+            if rr < 0 or cc < 0 or rr >= h or cc >= w:
+                break
+            out[cy + p] |= one << np.uint64(cx + p)
+            if occ[rr, cc]:
+                break
+
+
+@dataclass(frozen=True, eq=False)
+class RayTrie:
+    """The cells every ray of a naive scan crosses, merged into a tree by common prefix.
+
+    Rays start at a cell centre with fixed directions, so the sequence of cell offsets each
+    one crosses (up to its range and the patch edge) is the same for every viewpoint. Walking
+    this tree from the centre, and not descending below an occupied cell, visits exactly the
+    cells the rays would cross, once each.
+
+    Parameters
+    ----------
+    dr, dc : ndarray of shape (T,), int64
+        Offset of each node from the viewpoint; node 0 is the viewpoint itself.
+    child_start : ndarray of shape (T + 1,), int64
+        CSR offsets into ``children``.
+    children : ndarray of shape (T - 1,), int64
+
+    """
+
+    dr: NDArray[np.int64]
+    dc: NDArray[np.int64]
+    child_start: NDArray[np.int64]
+    children: NDArray[np.int64]
+
+
+@functools.lru_cache(maxsize=8)
+def ray_trie(n_rays: int, theta0: float, max_range_cells: float, p: int) -> RayTrie:
+    """Return the :class:`RayTrie` of ``n_rays`` rays (cached per argument tuple)."""
+    seqs = np.zeros((n_rays, 4 * p + 8, 2), dtype=np.int64)
+    lengths = np.zeros(n_rays, dtype=np.int64)
+    _ray_offsets(n_rays, theta0, max_range_cells, p, seqs, lengths)
+    key_of: dict[tuple[int, int, int], int] = {}
+    dr, dc, parent = [0], [0], [-1]
+    for k in range(n_rays):
+        node = 0
+        for q in range(int(lengths[k])):
+            key = (node, int(seqs[k, q, 0]), int(seqs[k, q, 1]))
+            nxt = key_of.get(key)
+            if nxt is None:
+                nxt = len(dr)
+                key_of[key] = nxt
+                dr.append(key[1])
+                dc.append(key[2])
+                parent.append(node)
+            node = nxt
+    par = np.array(parent, dtype=np.int64)
+    order = np.argsort(par[1:], kind="stable") + 1
+    counts = np.bincount(par[1:], minlength=len(par))
+    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    return RayTrie(
+        np.array(dr, dtype=np.int64), np.array(dc, dtype=np.int64), start, order.astype(np.int64)
+    )
+
+
+@numba.njit(cache=True)
+def _ray_offsets(
+    n_rays: int,
+    theta0: float,
+    rng: float,
+    p: int,
+    seqs: NDArray[np.int64],
+    lengths: NDArray[np.int64],
+) -> None:  # pragma: no cover - compiled
+    """Write the cell offsets (dr, dc) each ray crosses after the centre (Amanatides-Woo)."""
+    for k in range(n_rays):
+        a = theta0 + 2.0 * math.pi * k / n_rays
+        dx = math.cos(a)
+        dy = math.sin(a)
+        cx = 0
+        cy = 0
+        step_x = 1 if dx > 0 else -1
+        step_y = 1 if dy > 0 else -1
+        t_max_x = (0.5 / abs(dx)) if dx != 0 else math.inf
+        t_max_y = (0.5 / abs(dy)) if dy != 0 else math.inf
+        t_dx = (1.0 / abs(dx)) if dx != 0 else math.inf
+        t_dy = (1.0 / abs(dy)) if dy != 0 else math.inf
+        n = 0
+        while True:
+            if t_max_x < t_max_y:
+                t = t_max_x
+                cx += step_x
+                t_max_x += t_dx
+            else:
+                t = t_max_y
+                cy += step_y
+                t_max_y += t_dy
+            if t >= rng or abs(cx) > p or abs(cy) > p:
+                break
+            seqs[k, n, 0] = cy
+            seqs[k, n, 1] = cx
+            n += 1
+        lengths[k] = n
+
+
+@numba.njit(cache=True)
+def _cast_trie(
+    occ: NDArray[np.bool_],
+    r: int,
+    c: int,
+    p: int,
+    dr: NDArray[np.int64],
+    dc: NDArray[np.int64],
+    child_start: NDArray[np.int64],
+    children: NDArray[np.int64],
+    stack: NDArray[np.int64],
+    out: NDArray[np.uint64],
+) -> None:  # pragma: no cover - compiled
+    """Mark the cells of the ray trie reachable from (r, c) without passing an occluder."""
+    h, w = occ.shape
+    one = np.uint64(1)
+    out[p] |= one << np.uint64(p)
+    sp = 0
+    for k in range(child_start[0], child_start[1]):
+        stack[sp] = children[k]
+        sp += 1
+    while sp > 0:
+        sp -= 1
+        v = stack[sp]
+        rr = r + dr[v]
+        cc = c + dc[v]
+        if rr < 0 or cc < 0 or rr >= h or cc >= w:
+            continue
+        out[dr[v] + p] |= one << np.uint64(dc[v] + p)
+        if occ[rr, cc]:
+            continue
+        for k in range(child_start[v], child_start[v + 1]):
+            stack[sp] = children[k]
+            sp += 1
+
+
+@numba.njit(cache=True)
+def _patch_bits(
+    bits: NDArray[np.uint64], r: int, c: int, p: int, out: NDArray[np.uint64]
+) -> None:  # pragma: no cover
+    """Row words of the (2p+1)^2 patch centred on (r, c) of a row-packed mask; outside is 0."""
+    h, n_words = bits.shape
+    size = 2 * p + 1
+    keep = (np.uint64(1) << np.uint64(size)) - np.uint64(1)
+    zero = np.uint64(0)
+    c0 = c - p
+    for i in range(size):
+        rr = r - p + i
+        if rr < 0 or rr >= h:
+            out[i] = zero
+            continue
+        if c0 >= 0:
+            w0 = c0 // 64
+            sh = c0 - 64 * w0
+            val = (bits[rr, w0] >> np.uint64(sh)) if w0 < n_words else zero
+            if sh > 0 and w0 + 1 < n_words:
+                val |= bits[rr, w0 + 1] << np.uint64(64 - sh)
+        else:
+            val = bits[rr, 0] << np.uint64(-c0)
+        out[i] = val & keep
+
+
+@numba.njit(cache=True)
+def _gather_naive(
+    nodes: NDArray[np.int64],
+    w: int,
+    occ: NDArray[np.bool_],
+    occ_bits: NDArray[np.uint64],
+    p: int,
+    dr: NDArray[np.int64],
+    dc: NDArray[np.int64],
+    child_start: NDArray[np.int64],
+    children: NDArray[np.int64],
+    slot_of: NDArray[np.int64],
+    occ_store: NDArray[np.uint64],
+    fp_store: NDArray[np.uint64],
+    n_slots: int,
+    out: NDArray[np.uint64],
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Fill ``out`` with the naive footprint of each node, reusing cached ones that are valid.
+
+    A cached footprint stays valid while no cell it contains changed occluder state (a ray's
+    traversal only reads the cells it crosses). Returns (slots used, footprints cast), or
+    (-1 - slots used, footprints cast) when the store filled up (grow it and call again).
+    """
+    size = 2 * p + 1
+    tmp = np.zeros(size, dtype=np.uint64)
+    stack = np.zeros(dr.shape[0], dtype=np.int64)
+    cast = 0
+    zero = np.uint64(0)
+    for i in range(nodes.shape[0]):
+        v = nodes[i]
+        r = v // w
+        c = v - r * w
+        _patch_bits(occ_bits, r, c, p, tmp)
+        slot = slot_of[v]
+        valid = slot >= 0
+        if valid:
+            for q in range(size):
+                if ((tmp[q] ^ occ_store[slot, q]) & fp_store[slot, q]) != zero:
+                    valid = False
+                    break
+        if not valid:
+            if slot < 0:
+                if n_slots >= fp_store.shape[0]:
+                    return -1 - n_slots, cast  # full: report the slots taken so far
+                slot = n_slots
+                n_slots += 1
+                slot_of[v] = slot
+            for q in range(size):
+                fp_store[slot, q] = zero
+            _cast_trie(occ, r, c, p, dr, dc, child_start, children, stack, fp_store[slot])
+            cast += 1
+        for q in range(size):
+            occ_store[slot, q] = tmp[q]
+            out[i, q] = fp_store[slot, q]
+    return n_slots, cast
+
+
+@numba.njit(cache=True)
+def _true_batch(
+    cells: NDArray[np.int64],
+    w: int,
+    h: int,
+    gx: float,
+    gy: float,
+    s: float,
+    seg: NDArray[np.float64],
+    b_x0: float,
+    b_y0: float,
+    b_m: float,
+    b_rows: int,
+    b_cols: int,
+    b_starts: NDArray[np.int64],
+    b_items: NDArray[np.int64],
+    theta0: float,
+    n_rays: int,
+    max_range: float,
+    bx: NDArray[np.float64],
+    by: NDArray[np.float64],
+    cx: NDArray[np.float64],
+    cy: NDArray[np.float64],
+    t_starts: NDArray[np.int64],
+    t_beams: NDArray[np.int64],
+    t_radii: NDArray[np.float64],
+    t_cert: NDArray[np.bool_],
+    p: int,
+    out: NDArray[np.uint64],
+) -> None:  # pragma: no cover - compiled
+    """Compute true footprints of many viewpoints with the episode's scan and mapping kernels."""
+    size = 2 * p + 1
+    ranges = np.empty(n_rays, dtype=np.float64)
+    hit_xy = np.empty((n_rays, 2), dtype=np.float64)
+    hit = np.empty(n_rays, dtype=np.bool_)
+    patch = np.empty((size, size), dtype=np.uint8)
+    no_grid = np.zeros((0, 0), dtype=np.uint8)
+    everything = np.arange(seg.shape[0])
+    one = np.uint64(1)
+    for k in range(cells.shape[0]):
+        v = cells[k]
+        r = v // w
+        c = v - r * w
+        ox = gx + (c + 0.5) * s
+        oy = gy + (r + 0.5) * s
+        br = int(math.floor((oy - b_y0) / b_m))
+        bc = int(math.floor((ox - b_x0) / b_m))
+        if 0 <= br < b_rows and 0 <= bc < b_cols:
+            b = br * b_cols + bc
+            cand = b_items[b_starts[b] : b_starts[b + 1]]
+        else:
+            cand = everything
+        ranges[:] = max_range
+        hit[:] = False
+        _scan_kernel(
+            seg, cand, ox, oy, theta0, n_rays, max_range, bx, by, cx, cy, ranges, hit_xy, hit
+        )
+        patch[:, :] = 0
+        _footprint_kernel(
+            ranges,
+            hit,
+            hit_xy,
+            gx,
+            gy,
+            s,
+            h,
+            w,
+            r - p,
+            c - p,
+            no_grid,
+            False,
+            t_starts,
+            t_beams,
+            t_radii,
+            t_cert,
+            patch,
+        )
+        for i in range(size):
+            word = np.uint64(0)
+            for j in range(size):
+                if patch[i, j] != 0:
+                    word |= one << np.uint64(j)
+            out[k, i] = word
+
+
+@numba.njit(cache=True)
+def _gather_true(
+    nodes: NDArray[np.int64],
+    slot_of: NDArray[np.int64],
+    fp_store: NDArray[np.uint64],
+    out: NDArray[np.uint64],
+) -> int:  # pragma: no cover - compiled
+    """Copy cached true footprints into ``out``; return the number of nodes not cached."""
+    missing = 0
+    for i in range(nodes.shape[0]):
+        slot = slot_of[nodes[i]]
+        if slot < 0:
+            missing += 1
+            continue
+        for q in range(fp_store.shape[1]):
+            out[i, q] = fp_store[slot, q]
+    return missing
+
+
+class FootprintCache:
+    """Per-episode cache of footprints, in compiled-friendly arrays indexed by cell.
+
+    Parameters
+    ----------
+    world : World
+        The true environment (for the true estimator).
+    frame : GridFrame
+    theta0 : float
+        First ray angle of the episode, radians.
+    sensor : SensorConfig
+        Sensor of the would-be scans (its ``n_rays`` may be a subsample of the lidar's).
+    capacity : int
+        Initial number of viewpoints the store holds (it grows as needed).
+
+    """
+
+    def __init__(
+        self,
+        world: World,
+        frame: GridFrame,
+        theta0: float,
+        sensor: SensorConfig,
+        capacity: int = 4096,
+    ) -> None:
+        self.world = world
+        self.frame = frame
+        self.theta0 = theta0
+        self.sensor = sensor
+        self.radius = patch_radius(frame, sensor.max_range_m)
+        self._slot_of = np.full(frame.shape[0] * frame.shape[1], -1, dtype=np.int64)
+        self._n = 0
+        self._fp: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
+        self._occ: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
+        self._grow(capacity)
+        self.computed = 0
+
+    def _grow(self, cap: int) -> None:
+        size = 2 * self.radius + 1
+        fp = np.zeros((cap, size), dtype=np.uint64)
+        occ = np.zeros((cap, size), dtype=np.uint64)
+        if self._n:
+            fp[: self._n] = self._fp[: self._n]
+            occ[: self._n] = self._occ[: self._n]
+        self._fp, self._occ = fp, occ
+
+    def true(self, nodes: NDArray[np.int64]) -> NDArray[np.uint64]:
+        """Footprints of the real scans from cells ``nodes`` (flat indices), each computed once."""
+        out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
+        if _gather_true(nodes, self._slot_of, self._fp, out):
+            new = np.unique(nodes[self._slot_of[nodes] < 0])
+            while self._n + len(new) > len(self._fp):
+                self._grow(2 * len(self._fp))
+            f, idx, sen = self.frame, self.world.index, self.sensor
+            bx, by, cx, cy = beam_directions(sen.n_rays, self.theta0)
+            tab = certification_table(f.cell_size, sen.n_rays, self.theta0, sen.max_range_m)
+            _true_batch(
+                new,
+                f.shape[1],
+                f.shape[0],
+                f.origin_xy[0],
+                f.origin_xy[1],
+                f.cell_size,
+                idx.segments,
+                idx.origin_xy[0],
+                idx.origin_xy[1],
+                idx.bucket_m,
+                idx.shape[0],
+                idx.shape[1],
+                idx.starts,
+                idx.items,
+                self.theta0,
+                sen.n_rays,
+                sen.max_range_m,
+                bx,
+                by,
+                cx,
+                cy,
+                tab.starts,
+                tab.beams,
+                tab.radii,
+                tab.certifiable,
+                self.radius,
+                self._fp[self._n : self._n + len(new)],
+            )
+            self._slot_of[new] = np.arange(self._n, self._n + len(new))
+            self._n += len(new)
+            self.computed += len(new)
+            _gather_true(nodes, self._slot_of, self._fp, out)
+        return out
+
+    def naive(self, nodes: NDArray[np.int64], occluders: NDArray[np.bool_]) -> NDArray[np.uint64]:
+        """Footprints of rays cast from cells ``nodes`` over the full-grid ``occluders``."""
+        out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
+        rng = self.sensor.max_range_m / self.frame.cell_size
+        trie = ray_trie(self.sensor.n_rays, self.theta0, rng, self.radius)
+        occ_bits = pack_rows(occluders)
+        while True:
+            n, cast = _gather_naive(
+                nodes,
+                self.frame.shape[1],
+                occluders,
+                occ_bits,
+                self.radius,
+                trie.dr,
+                trie.dc,
+                trie.child_start,
+                trie.children,
+                self._slot_of,
+                self._occ,
+                self._fp,
+                self._n,
+                out,
+            )
+            self.computed += cast
+            if n >= 0:
+                self._n = n
+                return out
+            self._n = -1 - n  # slots handed out before the store filled up stay taken
+            self._grow(2 * len(self._fp))
+
+
+def pack_rows(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
+    """Bit-pack each row of ``mask`` into 64-column words (bit j of word k = column 64k + j).
+
+    >>> pack_rows(np.array([[1, 0, 1]], bool)).tolist()
+    [[5]]
+    """
+    rows, cols = mask.shape
+    words = (cols + 63) // 64
+    padded = np.zeros((rows, words * 64), dtype=np.bool_)
+    padded[:, :cols] = mask
+    packed = np.packbits(padded, axis=1, bitorder="little")
+    return packed.view("<u8").astype(np.uint64).reshape(rows, words)
+
+
+def occluders_of(
+    grid: NDArray[np.uint8],
+    predicted: NDArray[np.uint8] | None,
+    window: tuple[int, int, int, int] | None,
+) -> NDArray[np.bool_]:
+    """Occupied cells of the robot's map, with predicted occupied cells of the window added."""
+    occ = grid == OCCUPIED
+    if predicted is not None and window is not None:
+        r0, r1, c0, c1 = window
+        occ[r0:r1, c0:c1] |= predicted == OCCUPIED
+    return occ
+
+
+# --------------------------------------------------------------------------------------
+# Gains over a tree of paths
+
+
+def tree_of_paths(
+    pred: NDArray[np.int64], source: int, goals: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64]]:
+    """Return the union of the paths from ``source`` to ``goals`` as a tree.
+
+    Parameters
+    ----------
+    pred : ndarray of shape (N,), int64
+        Predecessor of each settled cell (flat indices); ``pred[source] == source``.
+    source : int
+    goals : ndarray of shape (K,), int64
+        Settled flat indices.
+
+    Returns
+    -------
+    nodes : ndarray of shape (M,), int64
+        Flat indices of the tree's cells; ``nodes[0]`` is the source; parents come first.
+    parent : ndarray of shape (M,), int64
+        Index into ``nodes`` of each node's parent (-1 for the source).
+    is_goal : ndarray of shape (M,), bool
+    goal_node : ndarray of shape (K,), int64
+        Index into ``nodes`` of each goal.
+
+    """
+    index = np.full(pred.shape[0], -1, dtype=np.int64)
+    nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
+    return nodes, parent, is_goal, index[goals]
+
+
+@numba.njit(cache=True)
+def _tree_kernel(
+    pred: NDArray[np.int64], source: int, goals: NDArray[np.int64], index: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:  # pragma: no cover
+    cap = 1024
+    nodes = np.empty(cap, dtype=np.int64)
+    parent = np.empty(cap, dtype=np.int64)
+    chain = np.empty(cap, dtype=np.int64)
+    nodes[0] = source
+    parent[0] = -1
+    index[source] = 0
+    n = 1
+    for g in goals:
+        k = 0
+        v = g
+        while index[v] < 0:
+            if k >= chain.shape[0]:
+                chain = np.concatenate((chain, np.empty(chain.shape[0], dtype=np.int64)))
+            chain[k] = v
+            k += 1
+            v = pred[v]
+        for j in range(k - 1, -1, -1):
+            u = chain[j]
+            if n >= nodes.shape[0]:
+                nodes = np.concatenate((nodes, np.empty(nodes.shape[0], dtype=np.int64)))
+                parent = np.concatenate((parent, np.empty(parent.shape[0], dtype=np.int64)))
+            index[u] = n
+            parent[n] = index[pred[u]]
+            nodes[n] = u
+            n += 1
+    is_goal = np.zeros(n, dtype=np.bool_)
+    for g in goals:
+        is_goal[index[g]] = True
+    return nodes[:n].copy(), parent[:n].copy(), is_goal
+
+
+def tree_gains(
+    parent: NDArray[np.int64],
+    depth: NDArray[np.int64],
+    is_goal: NDArray[np.bool_],
+    use: NDArray[np.bool_],
+    rows: NDArray[np.int64],
+    cols: NDArray[np.int64],
+    footprints: NDArray[np.uint64],
+    unknown: NDArray[np.uint64],
+    stride: int,
+) -> NDArray[np.int64]:
+    """Return the gain (cells) of the path to every goal node of a tree.
+
+    Parameters
+    ----------
+    parent, depth, is_goal : ndarrays of shape (M,)
+        The tree (:func:`tree_of_paths`); parents come before their children.
+    use : ndarray of shape (M,), bool
+        Nodes whose footprint is given (sampled path cells and goals).
+    rows, cols : ndarray of shape (M,), int64
+        Each node's cell in region coordinates.
+    footprints : ndarray of shape (M, 2P+1), uint64
+        Row words of each node's footprint (zero where ``use`` is False).
+    unknown : ndarray of shape (R, W64), uint64
+        Unknown cells of the region, bit-packed by row (64 columns per word).
+    stride : int
+        A node contributes to its descendants when ``depth % stride == 0`` (and depth > 0);
+        a goal always counts for itself.
+
+    Returns
+    -------
+    ndarray of shape (M,), int64
+        Gain of each goal node's path; -1 for other nodes.
+
+    """
+    m = len(parent)
+    counts = np.bincount(parent[1:], minlength=m) if m > 1 else np.zeros(m, np.int64)
+    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    order = np.argsort(parent[1:], kind="stable") + 1
+    out = np.full(m, -1, dtype=np.int64)
+    _tree_gain_kernel(
+        start,
+        order.astype(np.int64),
+        depth,
+        is_goal,
+        use,
+        rows,
+        cols,
+        footprints,
+        unknown,
+        stride,
+        out,
+    )
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _popcount(x: np.uint64) -> int:  # pragma: no cover - compiled
+    x = x - ((x >> np.uint64(1)) & np.uint64(0x5555555555555555))
+    x = (x & np.uint64(0x3333333333333333)) + ((x >> np.uint64(2)) & np.uint64(0x3333333333333333))
+    x = (x + (x >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    return int((x * np.uint64(0x0101010101010101)) >> np.uint64(56))
+
+
+@numba.njit(cache=True)
+def _apply(
+    fp: NDArray[np.uint64],
+    r: int,
+    c: int,
+    p: int,
+    unknown: NDArray[np.uint64],
+    union: NDArray[np.uint64],
+    undo_idx: NDArray[np.int64],
+    undo_val: NDArray[np.uint64],
+    top: int,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """OR a footprint centred at region cell (r, c) into the union; return (gain, new top)."""
+    n_rows, n_words = unknown.shape
+    gained = 0
+    zero = np.uint64(0)
+    for i in range(fp.shape[0]):
+        bits = fp[i]
+        if bits == zero:
+            continue
+        rr = r - p + i
+        if rr < 0 or rr >= n_rows:
+            continue
+        c0 = c - p  # region column of patch bit 0
+        if c0 >= 0:
+            w0 = c0 // 64
+            sh = c0 - w0 * 64
+            lo = bits << np.uint64(sh)
+            hi = (bits >> np.uint64(64 - sh)) if sh > 0 else zero
+        else:
+            w0 = 0
+            lo = bits >> np.uint64(-c0)
+            hi = zero
+        for q in range(2):
+            word = w0 + q
+            val = lo if q == 0 else hi
+            if val == zero or word >= n_words:
+                continue
+            new = val & unknown[rr, word] & ~union[rr, word]
+            if new != zero:
+                undo_idx[top] = rr * n_words + word
+                undo_val[top] = union[rr, word]
+                top += 1
+                union[rr, word] |= new
+                gained += _popcount(new)
+    return gained, top
+
+
+@numba.njit(cache=True)
+def _restore(
+    union: NDArray[np.uint64],
+    undo_idx: NDArray[np.int64],
+    undo_val: NDArray[np.uint64],
+    top: int,
+    to: int,
+) -> None:  # pragma: no cover - compiled
+    n_words = union.shape[1]
+    for k in range(top - 1, to - 1, -1):
+        idx = undo_idx[k]
+        union[idx // n_words, idx % n_words] = undo_val[k]
+
+
+@numba.njit(cache=True)
+def _tree_gain_kernel(
+    start: NDArray[np.int64],
+    order: NDArray[np.int64],
+    depth: NDArray[np.int64],
+    is_goal: NDArray[np.bool_],
+    use: NDArray[np.bool_],
+    rows: NDArray[np.int64],
+    cols: NDArray[np.int64],
+    footprints: NDArray[np.uint64],
+    unknown: NDArray[np.uint64],
+    stride: int,
+    out: NDArray[np.int64],
+) -> None:  # pragma: no cover - compiled
+    m = depth.shape[0]
+    p = footprints.shape[1] // 2
+    union = np.zeros_like(unknown)
+    cap = m * footprints.shape[1] * 2 + 16
+    undo_idx = np.zeros(cap, dtype=np.int64)
+    undo_val = np.zeros(cap, dtype=np.uint64)
+    # explicit DFS stack: node, state (0 = enter, 1 = exit), undo mark, gain before
+    stack_node = np.zeros(m, dtype=np.int64)
+    stack_child = np.zeros(m, dtype=np.int64)
+    mark = np.zeros(m, dtype=np.int64)
+    gain_before = np.zeros(m, dtype=np.int64)
+    top = 0
+    gain = 0
+    sp = 0
+    stack_node[0] = 0
+    stack_child[0] = -1
+    while sp >= 0:
+        v = stack_node[sp]
+        if stack_child[sp] == -1:
+            # entering v
+            mark[sp] = top
+            gain_before[sp] = gain
+            sampled = depth[v] > 0 and depth[v] % stride == 0 and use[v]
+            if sampled:
+                g, top = _apply(
+                    footprints[v], rows[v], cols[v], p, unknown, union, undo_idx, undo_val, top
+                )
+                gain += g
+            if is_goal[v]:
+                if sampled or not use[v]:
+                    out[v] = gain
+                else:
+                    t0 = top
+                    g, top = _apply(
+                        footprints[v], rows[v], cols[v], p, unknown, union, undo_idx, undo_val, top
+                    )
+                    out[v] = gain + g
+                    _restore(union, undo_idx, undo_val, top, t0)
+                    top = t0
+            stack_child[sp] = start[v]
+        k = stack_child[sp]
+        if k < start[v + 1]:
+            stack_child[sp] = k + 1
+            sp += 1
+            stack_node[sp] = order[k]
+            stack_child[sp] = -1
+        else:
+            # leaving v
+            _restore(union, undo_idx, undo_val, top, mark[sp])
+            top = mark[sp]
+            gain = gain_before[sp]
+            sp -= 1

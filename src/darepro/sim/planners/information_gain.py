@@ -1,0 +1,228 @@
+"""Information-gain maximisation (paper, eq. 4; Gonzalez-Banos and Latombe 2002)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from darepro.config import SensorConfig, spec
+from darepro.errors import ConfigError
+from darepro.grid import UNKNOWN
+from darepro.sim.gain import FootprintCache, occluders_of, pack_rows, tree_gains, tree_of_paths
+from darepro.sim.paths import SearchResult
+from darepro.sim.planners import register_planner
+from darepro.sim.planners.base import Decision, PlanningContext
+from darepro.sim.planners.local import LocalView, local_view, nearest_outside, prediction_patch
+
+DEFAULT_LAMBDA_M = 4.0
+"""Default gain affinity for Table I, metres of path per unit of log gain (see README)."""
+
+
+@dataclass(frozen=True)
+class InformationGainParams:
+    """Parameters of the information-gain planner."""
+
+    lambda_m: float = field(
+        default=DEFAULT_LAMBDA_M,
+        metadata=spec(
+            "gain affinity: metres of path worth a factor e of gain (0: nearest frontier; "
+            "negative: prefer low gain)",
+            unit="m",
+            ge=-1000.0,
+            le=1000.0,
+        ),
+    )
+    gain: str = field(
+        default="naive",
+        metadata=spec(
+            "gain estimator: naive (unknown space does not occlude) or true (the real "
+            "would-be scans)",
+            choices=("naive", "true"),
+        ),
+    )
+    path_stride: int = field(
+        default=1,
+        metadata=spec(
+            "gain is collected at every path_stride-th cell of a path and at its goal "
+            "(1: every cell, exact)",
+            unit="cells",
+            ge=1,
+            le=100,
+        ),
+    )
+    gain_rays: int = field(
+        default=360,
+        metadata=spec(
+            "rays of the naive estimator's would-be scans (the true estimator always uses the "
+            "robot's lidar)",
+            ge=8,
+            le=100_000,
+        ),
+    )
+
+
+@register_planner("ig", params=InformationGainParams)
+def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Decision | None:
+    """Information gain: ``t* = argmax_t ( lambda * log G(s, t) - d(s, t) )`` (eq. 4).
+
+    Utility
+        ``lambda_m * ln(max(G, 1)) - d(s, t)``, metres. ``G``: cells unknown now that the
+        scans along the shortest path from ``s`` to ``t`` would make known (their union),
+        estimated by ``gain`` (see :mod:`darepro.sim.gain`), at every ``path_stride``-th
+        cell and at ``t``. A gain below one cell counts as one, so that ``log G`` is finite.
+        Since the argmax does not change when ``G`` is scaled, cells and square metres
+        give the same decisions.
+    Candidates
+        The reachable frontier cells of the local window, plus the nearest reachable
+        frontier anywhere (which makes ``lambda_m = 0`` exactly nearest frontier).
+    Tie-breaking
+        Equal utilities go to the nearest frontier, then to the robot search's settle order.
+    Predictions
+        The naive estimator casts its rays on the map completed by the predictor
+        (``config.prediction``); the true one does not need them.
+    """
+    view = local_view(ctx)
+    if view.nearest is None:  # nothing reachable near the robot: the nearest anywhere
+        return nearest_outside(ctx, view)
+    frame = ctx.frame
+    width = frame.shape[1]
+    s = frame.cell_size
+    cache = _footprints(ctx, params)
+    goals = view.candidates
+    if view.nearest_is_global and view.nearest not in set(goals.tolist()):
+        goals = np.concatenate([[view.nearest], goals])
+    gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
+    d = view.search.length(goals)
+    scores = params.lambda_m * np.log(np.maximum(gains, 1)) - d * s
+    nearest_global = view.nearest if view.nearest_is_global else None
+    order = _preference(goals, scores, nearest_global)
+    if not view.nearest_is_global:
+        # The nearest frontier lies beyond the search region: score it on its own path.
+        best_local = int(order[0]) if len(order) else None
+        res = ctx.search_from_robot(stop_after=1)
+        nearest = int(res.targets_found[0])
+        g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
+        d_n = float(res.length(nearest))
+        score_n = params.lambda_m * math.log(max(g_n, 1)) - d_n * s
+        if best_local is None or score_n >= scores[best_local]:
+            return _decision(
+                ctx, view, res, nearest, score_n, g_n, d_n, goals, scores, fallback=True
+            )
+        # The global search overwrote the local one: rebuild the chosen path locally.
+        view = local_view(ctx)
+        i = best_local
+    else:
+        i = int(order[0])
+    goal = int(goals[i])
+    outside = not view.window.contains(np.array([goal // width, goal % width]))
+    return _decision(
+        ctx,
+        view,
+        view.search,
+        goal,
+        float(scores[i]),
+        int(gains[i]),
+        float(d[i]),
+        goals,
+        scores,
+        fallback=bool(outside),
+    )
+
+
+def _preference(
+    goals: NDArray[np.int64], scores: NDArray[np.float64], nearest: int | None
+) -> NDArray[np.int64]:
+    """Candidate indices, best first: highest score, then the nearest frontier, then order."""
+    is_nearest = (goals == nearest) if nearest is not None else np.zeros(len(goals), bool)
+    return np.lexsort((np.arange(len(goals)), ~is_nearest, -scores))
+
+
+def _decision(
+    ctx: PlanningContext,
+    view: LocalView,
+    res: SearchResult,
+    goal: int,
+    score: float,
+    gain: int,
+    d_cells: float,
+    goals: NDArray[np.int64],
+    scores: NDArray[np.float64],
+    fallback: bool,
+) -> Decision:
+    width = ctx.frame.shape[1]
+    return ctx.decision_to(
+        res,
+        goal,
+        score=score,
+        candidates=np.stack([goals // width, goals % width], axis=1),
+        candidate_scores=scores,
+        fallback=fallback,
+        info={"gain_cells": float(gain), "d_m": d_cells * ctx.frame.cell_size},
+        window=view.window.bounds,
+        prediction=prediction_patch(view),
+    )
+
+
+def _footprints(ctx: PlanningContext, params: InformationGainParams) -> FootprintCache:
+    rays = params.gain_rays if params.gain == "naive" else ctx.config.sensor.n_rays
+    key = f"ig_footprints_{params.gain}_{rays}"
+    cache = ctx.services.cache.get(key)
+    if cache is None:
+        sensor = SensorConfig(n_rays=rays, max_range_m=ctx.config.sensor.max_range_m)
+        cache = FootprintCache(ctx.services.world, ctx.frame, ctx.services.theta0, sensor)
+        if 2 * cache.radius + 1 > 64:
+            raise ConfigError(
+                f"sensor.max_range_m: {sensor.max_range_m} m is {cache.radius} cells at "
+                f"{ctx.frame.cell_size} m cells; the gain estimator supports at most 31"
+            )
+        ctx.services.cache[key] = cache
+    return cache
+
+
+def gains_along_paths(
+    ctx: PlanningContext,
+    view: LocalView,
+    res: SearchResult,
+    goals: NDArray[np.int64],
+    params: InformationGainParams,
+    cache: FootprintCache,
+) -> NDArray[np.int64]:
+    """Return the gain (cells) of the path from the robot to each goal in ``res``.
+
+    Parameters
+    ----------
+    ctx : PlanningContext
+    view : LocalView
+        Supplies the predicted window for the naive estimator.
+    res : SearchResult
+        The search whose predecessors define the paths.
+    goals : ndarray of shape (K,), int64
+        Settled flat indices.
+    params : InformationGainParams
+    cache : FootprintCache
+
+    """
+    m = ctx.robot_map
+    h, w = m.shape
+    p = cache.radius
+    nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
+    depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
+    rr, cc = nodes // w, nodes % w
+    use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
+    r0, r1 = max(0, int(rr.min()) - p), min(h, int(rr.max()) + p + 1)
+    c0, c1 = max(0, int(cc.min()) - p), min(w, int(cc.max()) + p + 1)
+    unknown = pack_rows(m.grid[r0:r1, c0:c1] == UNKNOWN)
+    fps = np.zeros((len(nodes), 2 * p + 1), dtype=np.uint64)
+    used = np.flatnonzero(use)
+    if params.gain == "true":
+        fps[used] = cache.true(nodes[used])
+    else:
+        occ = occluders_of(m.grid, view.predicted_grid, view.window.bounds)
+        fps[used] = cache.naive(nodes[used], occ)
+    out = tree_gains(
+        parent, depth, is_goal, use, rr - r0, cc - c0, fps, unknown, params.path_stride
+    )
+    return out[goal_node]

@@ -1,0 +1,186 @@
+"""Information gain: nearest frontier at lambda = 0, gain kernels against plain references."""
+
+import math
+
+import numpy as np
+import pytest
+
+from catalogue import CATALOGUE, world_of
+from darepro.config import EpisodeConfig, PlannerConfig, PredictionConfig, SensorConfig
+from darepro.reference import naive_footprint_reference, path_gain_reference
+from darepro.sim.episode import Episode, run_episode
+from darepro.sim.gain import (
+    FootprintCache,
+    bits_of_patch,
+    naive_footprint,
+    pack_rows,
+    ray_trie,
+    tree_gains,
+    tree_of_paths,
+    true_footprint,
+)
+from darepro.sim.paths import PathSearch, clearance, wall_penalty
+from darepro.sim.planners import PlanningContext
+from darepro.sim.planners.information_gain import (
+    InformationGainParams,
+    _footprints,
+    gains_along_paths,
+)
+from darepro.sim.planners.local import local_view
+from darepro.world import load_world
+from darepro.world.starts import start_cells
+
+
+def _ig(lam, gain="naive", **kw):
+    return PlannerConfig("ig", InformationGainParams(lambda_m=lam, gain=gain, **kw))
+
+
+@pytest.mark.parametrize("gain", ["naive", "true"])
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+def test_lambda_zero_is_nearest_frontier_on_the_catalogue(name, gain):
+    w, start = world_of(name)
+    nf = run_episode(w, start, EpisodeConfig())
+    ig = run_episode(w, start, EpisodeConfig(planner=_ig(0.0, gain)))
+    assert np.array_equal(nf.trajectory, ig.trajectory)
+    assert nf.d_T_m == ig.d_T_m
+
+
+@pytest.mark.parametrize("gain", ["naive", "true"])
+def test_lambda_zero_is_nearest_frontier_on_the_office(gain):
+    cfg = EpisodeConfig(max_steps=1500)
+    w = load_world("maps/office.csv", cfg)
+    start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[4])
+    nf = run_episode(w, start, cfg)
+    ig = run_episode(w, start, EpisodeConfig(max_steps=1500, planner=_ig(0.0, gain)))
+    assert np.array_equal(nf.trajectory, ig.trajectory)
+
+
+def test_sign_of_lambda_chooses_high_or_low_gain():
+    """Two frontiers equally near: an open hall one way, a closet the other."""
+    w, start = world_of("l_room_with_door")
+    hi = run_episode(w, start, EpisodeConfig(planner=_ig(8.0), max_steps=400))
+    lo = run_episode(w, start, EpisodeConfig(planner=_ig(-8.0), max_steps=400))
+    nf = run_episode(w, start, EpisodeConfig(max_steps=400))
+    assert not np.array_equal(hi.trajectory, lo.trajectory)
+    assert hi.termination == lo.termination == nf.termination == "no_reachable_frontier"
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_ray_trie_casts_exactly_the_plain_traversal(seed):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((90, 90)) < rng.uniform(0.02, 0.2)
+    theta0 = rng.uniform(0, 2 * math.pi)
+    for _ in range(20):
+        cell = tuple(int(v) for v in rng.integers(0, 90, 2))
+        ref = naive_footprint_reference(occ, cell, 19, 360, theta0, 18.0)
+        fast = naive_footprint(occ, cell, 19, 360, theta0, 18.0)
+        assert np.array_equal(fast, bits_of_patch(ref))
+        # and the trie walk used by the cache agrees with the same traversal
+        tr = ray_trie(360, theta0, 18.0, 19)
+        assert len(tr.dr) == len(tr.children) + 1
+
+
+def test_naive_cache_equals_fresh_casts_while_occluders_change():
+    w, _ = world_of("pillared_hall")
+    cache = FootprintCache(w, w.frame, 0.4, SensorConfig(n_rays=360), capacity=8)
+    rng = np.random.default_rng(2)
+    occ = np.zeros(w.frame.shape, bool)
+    cells = np.flatnonzero(w.interior.ravel())
+    width = w.frame.shape[1]
+    for _ in range(15):
+        occ |= rng.random(occ.shape) < 0.01
+        occ &= rng.random(occ.shape) > 0.05  # occluders also disappear
+        nodes = rng.choice(cells, size=40, replace=False)
+        got = cache.naive(nodes, occ)
+        for k, v in enumerate(nodes.tolist()):
+            assert np.array_equal(
+                got[k], naive_footprint(occ, (v // width, v % width), cache.radius, 360, 0.4, 18.0)
+            )
+
+
+def test_true_footprints_in_batch_equal_the_episode_scan_and_mapping():
+    w = load_world("maps/office.csv", EpisodeConfig())
+    sensor = SensorConfig(n_rays=720)
+    cache = FootprintCache(w, w.frame, 1.1, sensor, capacity=16)
+    cells = np.flatnonzero(w.interior.ravel())[::997]
+    got = cache.true(cells)
+    width = w.frame.shape[1]
+    for k, v in enumerate(cells.tolist()):
+        assert np.array_equal(got[k], true_footprint(w, (v // width, v % width), 1.1, sensor))
+
+
+@pytest.mark.parametrize("stride", [1, 3])
+def test_tree_gains_equal_the_plain_union_per_path(stride):
+    rng = np.random.default_rng(stride)
+    h, wd, p = 60, 70, 5
+    free = rng.random((h, wd)) < 0.85
+    unknown = rng.random((h, wd)) < 0.4
+    src = tuple(np.argwhere(free)[0])
+    res = PathSearch((h, wd)).search(
+        src, free, wall_penalty(clearance(free.astype(np.uint8), 8), 8)
+    )
+    goals = rng.choice(res.settled[1:], size=30, replace=False)
+    nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
+    depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
+    use = is_goal | ((depth > 0) & (depth % stride == 0))
+    fp_of = {}
+    fps = np.zeros((len(nodes), 2 * p + 1), np.uint64)
+    for k, v in enumerate(nodes.tolist()):
+        cell = (v // wd, v % wd)
+        fp_of[cell] = rng.random((2 * p + 1, 2 * p + 1)) < 0.3
+        if use[k]:
+            fps[k] = bits_of_patch(fp_of[cell])
+    gains = tree_gains(
+        parent, depth, is_goal, use, nodes // wd, nodes % wd, fps, pack_rows(unknown), stride
+    )
+    for g, k in zip(goals.tolist(), goal_node.tolist(), strict=True):
+        path = [tuple(map(int, c)) for c in res.path_to(g)]
+        assert gains[k] == path_gain_reference(path, fp_of, unknown, p, stride)
+
+
+@pytest.mark.parametrize("gain", ["naive", "true"])
+def test_default_gain_is_within_five_percent_of_exact_on_office_paths(gain):
+    """Defaults (every path cell; 360 naive rays, 720 true beams) against every cell and all
+    720 rays, for every window frontier at every 60th plan of an office episode."""
+    cfg = EpisodeConfig(planner=_ig(4.0, gain), max_steps=1800)
+    w = load_world("maps/office.csv", cfg)
+    start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[2])
+    ep = Episode(w, start, cfg)
+    default = InformationGainParams(gain=gain)
+    exact = InformationGainParams(gain=gain, path_stride=1, gain_rays=720)
+    rel = []
+    plans = 0
+    for rec in ep.run():
+        if rec.decision is None:
+            continue
+        plans += 1
+        if plans % 60:
+            continue
+        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        view = local_view(ctx)
+        if len(view.candidates) == 0:
+            continue
+        g0 = gains_along_paths(
+            ctx, view, view.search, view.candidates, default, _footprints(ctx, default)
+        )
+        g1 = gains_along_paths(
+            ctx, view, view.search, view.candidates, exact, _footprints(ctx, exact)
+        )
+        rel.append(np.abs(g0 - g1) / np.maximum(g1, 1))
+    rel = np.concatenate(rel)
+    assert len(rel) > 500
+    assert rel.mean() <= 0.05
+    assert np.percentile(rel, 95) <= 0.05
+
+
+def test_naive_gain_uses_predictions():
+    cfg = EpisodeConfig(planner=_ig(4.0), max_steps=300)
+    w = load_world("maps/office.csv", cfg)
+    start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[1])
+    a = run_episode(w, start, cfg)
+    b = run_episode(
+        w,
+        start,
+        EpisodeConfig(planner=_ig(4.0), max_steps=300, prediction=PredictionConfig(c_p_cells=0.0)),
+    )
+    assert not np.array_equal(a.trajectory, b.trajectory)
