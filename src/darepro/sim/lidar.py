@@ -21,6 +21,7 @@ the two differ only where a wall's nearest point lies off the centre line within
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -113,10 +114,44 @@ def scan(
     ranges = np.full(n, sensor.max_range_m, dtype=np.float64)
     hit_xy = np.full((n, 2), np.nan, dtype=np.float64)
     hit = np.zeros(n, dtype=np.bool_)
+    bx, by, cx, cy = beam_directions(n, float(theta0))
     _scan_kernel(
-        index.segments, cand, o[0], o[1], theta0, n, sensor.max_range_m, ranges, hit_xy, hit
+        index.segments,
+        cand,
+        o[0],
+        o[1],
+        theta0,
+        n,
+        sensor.max_range_m,
+        bx,
+        by,
+        cx,
+        cy,
+        ranges,
+        hit_xy,
+        hit,
     )
     return Scan(o.copy(), float(theta0), ranges, hit, hit_xy, sensor.max_range_m)
+
+
+@functools.lru_cache(maxsize=16)
+def beam_directions(
+    n: int, theta0: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Return unit vectors of the beams' sector boundaries and centres (cached).
+
+    Returns ``(bx, by, cx, cy)``, each of shape (n,): boundary ``k`` at angle
+    ``theta0 + (k - 1/2) delta`` (the start of beam ``k``'s sector; beam ``k`` ends at
+    boundary ``k + 1 mod n``) and centre ``k`` at ``theta0 + k delta``.
+    """
+    delta = 2.0 * math.pi / n
+    k = np.arange(n, dtype=np.float64)
+    b = theta0 + (k - 0.5) * delta
+    c = theta0 + k * delta
+    out = (np.cos(b), np.sin(b), np.cos(c), np.sin(c))
+    for arr in out:
+        arr.setflags(write=False)
+    return out
 
 
 @numba.njit(cache=True)
@@ -128,6 +163,10 @@ def _scan_kernel(
     theta0: float,
     n: int,
     max_range: float,
+    bx: NDArray[np.float64],
+    by: NDArray[np.float64],
+    cx: NDArray[np.float64],
+    cy: NDArray[np.float64],
     ranges: NDArray[np.float64],
     hit_xy: NDArray[np.float64],
     hit: NDArray[np.bool_],
@@ -160,12 +199,12 @@ def _scan_kernel(
         j_lo = int(math.floor((lo - theta0) / delta + 0.5)) - 1
         j_hi = int(math.floor((hi - theta0) / delta + 0.5)) + 1
         for jj in range(j_lo, j_hi + 1):
-            alpha = theta0 + (jj - 0.5) * delta
-            beta = theta0 + (jj + 0.5) * delta
-            ua_x = math.cos(alpha)
-            ua_y = math.sin(alpha)
-            ub_x = math.cos(beta)
-            ub_y = math.sin(beta)
+            j = jj % n
+            j1 = (j + 1) % n
+            ua_x = bx[j]
+            ua_y = by[j]
+            ub_x = bx[j1]
+            ub_y = by[j1]
             # Inside the sector: cross(ua, p) >= 0 and cross(ub, p) <= 0, both linear in t.
             t0 = 0.0
             t1 = 1.0
@@ -197,10 +236,9 @@ def _scan_kernel(
             qx = ax + ts * dx
             qy = ay + ts * dy
             # Only the half of the sector's double cone in front of the sensor counts.
-            if qx * math.cos(alpha + 0.5 * delta) + qy * math.sin(alpha + 0.5 * delta) <= 0.0:
+            if qx * cx[j] + qy * cy[j] <= 0.0:
                 continue
             dist = math.sqrt(qx * qx + qy * qy)
-            j = jj % n
             if dist < ranges[j]:
                 ranges[j] = dist
                 hit_xy[j, 0] = qx + ox

@@ -16,11 +16,15 @@ unknown cells are updated: known cells are never wrong, so they never change.
 
 The test for one cell and one beam is exact: the farthest point of the square inside the
 sector lies at a sector boundary or at a square corner inside the sector, because along a
-square edge the distance ``x / cos(phi)`` is convex in the angle ``phi``.
+square edge the distance ``x / cos(phi)`` is convex in the angle ``phi``. The robot always
+scans from a cell centre with the episode's fixed beam directions, so these farthest
+radii are computed once per sensor (:func:`certification_table`) and each scan only
+compares them with its ranges.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -68,6 +72,68 @@ def patch_radius(frame: GridFrame, max_range_m: float) -> int:
     return int(math.ceil(max_range_m / frame.cell_size)) + 1
 
 
+@dataclass(frozen=True, eq=False)
+class CertificationTable:
+    """The geometry of free-cell certification around a sensor at a cell centre.
+
+    The robot always stands at a cell centre and the beam directions are fixed for an
+    episode, so for every cell of the patch around the sensor the beams its square overlaps,
+    and the farthest radius of the square inside each, are the same for every scan. A cell
+    is free iff ``radius + SLACK_M < ranges[beam]`` for all its entries.
+
+    Parameters
+    ----------
+    radius : int
+        Patch half-size ``P``, cells; the patch is ``(2P+1) x (2P+1)``.
+    starts : ndarray of shape ((2P+1)**2 + 1,), int64
+        CSR offsets of each patch cell's entries (row-major); a cell reaching beyond the
+        maximum range has none and a ``-1`` in ``certifiable``.
+    beams : ndarray of shape (E,), int64
+        Beam index of each entry.
+    radii : ndarray of shape (E,), float64
+        Farthest distance (metres) of the grown square within that beam's sector.
+    certifiable : ndarray of shape (2P+1, 2P+1), bool
+        Cells whose square lies within the maximum range.
+
+    """
+
+    radius: int
+    starts: NDArray[np.int64]
+    beams: NDArray[np.int64]
+    radii: NDArray[np.float64]
+    certifiable: NDArray[np.bool_]
+
+
+@functools.lru_cache(maxsize=16)
+def certification_table(
+    cell_size: float, n_rays: int, theta0: float, max_range: float
+) -> CertificationTable:
+    """Return the :class:`CertificationTable` of a sensor (cached per argument tuple)."""
+    p = int(math.ceil(max_range / cell_size)) + 1
+    size = 2 * p + 1
+    counts = np.zeros(size * size, dtype=np.int64)
+    cert = np.zeros((size, size), dtype=np.bool_)
+    _table_kernel(
+        cell_size,
+        p,
+        n_rays,
+        theta0,
+        max_range,
+        counts,
+        np.zeros(0, np.int64),
+        np.zeros(0),
+        cert,
+        True,
+    )
+    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    beams = np.zeros(int(starts[-1]), dtype=np.int64)
+    radii = np.zeros(int(starts[-1]), dtype=np.float64)
+    _table_kernel(cell_size, p, n_rays, theta0, max_range, starts, beams, radii, cert, False)
+    for arr in (starts, beams, radii, cert):
+        arr.setflags(write=False)
+    return CertificationTable(p, starts, beams, radii, cert)
+
+
 def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = None) -> Footprint:
     """Return the cells certified free or occupied by one scan.
 
@@ -85,19 +151,18 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
     Footprint
 
     """
-    p = patch_radius(frame, scan.max_range)
     rc = frame.cell_of(scan.origin_xy)
+    if np.abs(frame.center_of(rc) - scan.origin_xy).max() > 1e-9:
+        raise ValueError(f"scan origin {scan.origin_xy.tolist()} is not a cell centre of the grid")
+    table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)
+    p = table.radius
     row0, col0 = int(rc[0]) - p, int(rc[1]) - p
     patch = np.zeros((2 * p + 1, 2 * p + 1), dtype=np.uint8)
     grid = known if known is not None else np.zeros((0, 0), dtype=np.uint8)
     bad = _footprint_kernel(
-        scan.origin_xy[0],
-        scan.origin_xy[1],
-        scan.theta0,
         scan.ranges,
         scan.hit,
         scan.hit_xy,
-        scan.max_range,
         frame.origin_xy[0],
         frame.origin_xy[1],
         frame.cell_size,
@@ -107,6 +172,10 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
         col0,
         grid,
         known is not None,
+        table.starts,
+        table.beams,
+        table.radii,
+        table.certifiable,
         patch,
     )
     if bad:
@@ -191,50 +260,36 @@ def _sector_max_radius(
 
 
 @numba.njit(cache=True)
-def _footprint_kernel(
-    ox: float,
-    oy: float,
-    theta0: float,
-    ranges: NDArray[np.float64],
-    hit: NDArray[np.bool_],
-    hit_xy: NDArray[np.float64],
-    max_range: float,
-    gx: float,
-    gy: float,
+def _table_kernel(
     s: float,
-    rows: int,
-    cols: int,
-    row0: int,
-    col0: int,
-    grid: NDArray[np.uint8],
-    use_grid: bool,
-    patch: NDArray[np.uint8],
-) -> bool:  # pragma: no cover - compiled
-    n = ranges.shape[0]
+    p: int,
+    n: int,
+    theta0: float,
+    max_range: float,
+    starts: NDArray[np.int64],
+    beams: NDArray[np.int64],
+    radii: NDArray[np.float64],
+    cert: NDArray[np.bool_],
+    count_only: bool,
+) -> None:  # pragma: no cover - compiled
+    """Fill the certification table (first pass: count entries per cell into ``starts``)."""
     delta = 2.0 * math.pi / n
-    size = patch.shape[0]
+    size = 2 * p + 1
     cang = np.empty(4, dtype=np.float64)
     crad = np.empty(4, dtype=np.float64)
     g = GROW_M
-    # Free cells.
     for i in range(size):
-        r = row0 + i
-        if r < 0 or r >= rows:
-            continue
         for j in range(size):
-            c = col0 + j
-            if c < 0 or c >= cols:
-                continue
-            if use_grid and grid[r, c] != UNKNOWN:
-                continue
-            x0 = gx + c * s - ox - g
-            x1 = gx + (c + 1) * s - ox + g
-            y0 = gy + r * s - oy - g
-            y1 = gy + (r + 1) * s - oy + g
-            # Nearest point of the box to the sensor: skip boxes reaching beyond range.
+            cell = i * size + j
+            # The sensor is at the centre of cell (p, p): offsets are exact multiples of s/2.
+            x0 = (j - p - 0.5) * s - g
+            x1 = (j - p + 0.5) * s + g
+            y0 = (i - p - 0.5) * s - g
+            y1 = (i - p + 0.5) * s + g
             far = math.sqrt(max(x0 * x0, x1 * x1) + max(y0 * y0, y1 * y1))
             if far + SLACK_M >= max_range:
                 continue
+            cert[i, j] = True
             cang[0] = math.atan2(y0, x0)
             cang[1] = math.atan2(y0, x1)
             cang[2] = math.atan2(y1, x1)
@@ -243,8 +298,7 @@ def _footprint_kernel(
             crad[1] = math.sqrt(x1 * x1 + y0 * y0)
             crad[2] = math.sqrt(x1 * x1 + y1 * y1)
             crad[3] = math.sqrt(x0 * x0 + y1 * y1)
-            inside = x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1
-            if inside:
+            if x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1:
                 k_lo = 0
                 k_hi = n - 1
                 lo = -math.inf
@@ -264,16 +318,57 @@ def _footprint_kernel(
                     hi = max(hi, cang[k])
                 k_lo = int(math.floor((lo - theta0) / delta + 0.5)) - 1
                 k_hi = int(math.floor((hi - theta0) / delta + 0.5)) + 1
-            ok = True
+            q = starts[cell]
             for kk in range(k_lo, k_hi + 1):
-                a = theta0 + (kk - 0.5) * delta
-                b = theta0 + (kk + 0.5) * delta
-                a = max(a, lo)
-                b = min(b, hi)
+                a = max(theta0 + (kk - 0.5) * delta, lo)
+                b = min(theta0 + (kk + 0.5) * delta, hi)
                 if a > b:
                     continue
-                m = _sector_max_radius(x0, x1, y0, y1, a, b, cang, crad)
-                if not (m + SLACK_M < ranges[kk % n]):
+                if count_only:
+                    starts[cell] += 1
+                else:
+                    beams[q] = kk % n
+                    radii[q] = _sector_max_radius(x0, x1, y0, y1, a, b, cang, crad)
+                    q += 1
+
+
+@numba.njit(cache=True)
+def _footprint_kernel(
+    ranges: NDArray[np.float64],
+    hit: NDArray[np.bool_],
+    hit_xy: NDArray[np.float64],
+    gx: float,
+    gy: float,
+    s: float,
+    rows: int,
+    cols: int,
+    row0: int,
+    col0: int,
+    grid: NDArray[np.uint8],
+    use_grid: bool,
+    starts: NDArray[np.int64],
+    beams: NDArray[np.int64],
+    radii: NDArray[np.float64],
+    cert: NDArray[np.bool_],
+    patch: NDArray[np.uint8],
+) -> bool:  # pragma: no cover - compiled
+    n = ranges.shape[0]
+    size = patch.shape[0]
+    # Free cells: every table entry of the cell must lie inside its beam's range.
+    for i in range(size):
+        r = row0 + i
+        if r < 0 or r >= rows:
+            continue
+        for j in range(size):
+            c = col0 + j
+            if c < 0 or c >= cols or not cert[i, j]:
+                continue
+            if use_grid and grid[r, c] != UNKNOWN:
+                continue
+            ok = True
+            cell = i * size + j
+            for q in range(starts[cell], starts[cell + 1]):
+                if not (radii[q] + SLACK_M < ranges[beams[q]]):
                     ok = False
                     break
             if ok:
