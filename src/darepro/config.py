@@ -81,7 +81,7 @@ class PathConfig:
         ),
     )
     local_margin_m: float = field(
-        default=5.0,
+        default=0.0,
         metadata=spec(
             "margin around the local window inside which the local planners search the "
             "robot's paths to the window's frontiers",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -62,7 +63,7 @@ def distance_advantage(ctx: PlanningContext) -> Decision | None:
     cands, cw, d_s = view.candidates[in_r], cw[in_r], view.candidate_d[in_r]
     # far(t) <= far(robot) + d(robot, t): bounds for free from the field that found R.
     upper = reach_total / n_reach + reach[cw[:, 0], cw[:, 1]]
-    best, evaluated, farness = _argmax_distance_advantage(graph, cw, d_s, upper)
+    best, evaluated, farness = _argmax_distance_advantage(graph, cw, d_s, upper, reach)
     goal = int(cands[best])
     scored = np.flatnonzero(evaluated)
     return ctx.decision_to(
@@ -88,9 +89,19 @@ def _argmax_distance_advantage(
     cells: NDArray[np.int64],
     d_robot: NDArray[np.float64],
     upper: NDArray[np.float64],
-    first: int | None = None,
+    reach: NDArray[np.float64],
 ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
     """Branch and bound over candidate frontiers (window cells) for the best advantage.
+
+    Two upper bounds of ``far(t_j)`` are kept for every candidate, both from the triangle
+    inequality, and a candidate is searched only while its bound can still beat the best
+    exact score. After searching from ``t_i``:
+
+    * ``far(t_i) + d(t_i, t_j)`` (every cell reached via ``t_i``);
+    * ``mean_s min(d(r, t_j) + d(r, s), d(t_i, t_j) + d(t_i, s))``: each cell ``s`` reached
+      via whichever of the robot ``r`` and ``t_i`` is shorter. Any choice per cell bounds
+      the mean, so the cells are binned by ``d(r, s) - d(t_i, s)`` and one threshold per
+      candidate picks the branch bin by bin (exact up to one bin's width, and still valid).
 
     Parameters
     ----------
@@ -99,12 +110,11 @@ def _argmax_distance_advantage(
     cells : ndarray of shape (K, 2), int64
         Candidate frontier cells (window coordinates), in settle order.
     d_robot : ndarray of shape (K,), float64
-        ``d(s, t)`` for each candidate, cells.
+        ``d(s, t)`` for each candidate (the robot's driving distance), cells.
     upper : ndarray of shape (K,), float64
-        Valid upper bounds of ``far(t)``, cells (``inf`` if none is known).
-    first : int, optional
-        Candidate to evaluate first (a good guess, such as the previous goal, prunes more);
-        it does not change the result.
+        Valid upper bounds of ``far(t)`` known beforehand, cells.
+    reach : ndarray of shape (h, w), float64
+        Distances from the robot through the window's passable cells (``inf`` outside R).
 
     Returns
     -------
@@ -118,21 +128,22 @@ def _argmax_distance_advantage(
 
     """
     k = len(cells)
+    in_r = np.isfinite(reach)
+    x = reach[in_r]
+    n = x.size
+    a = reach[cells[:, 0], cells[:, 1]]
     upper = upper + _BOUND_SLACK * (1.0 + np.abs(upper))
     farness = np.full(k, np.nan)
     evaluated = np.zeros(k, dtype=np.bool_)
     best = -1
     best_score = -math.inf
     while True:
-        if first is not None:
-            i, first = first, None
-        else:
-            bound = np.where(evaluated, -math.inf, upper - d_robot)
-            i = int(np.argmax(bound))  # first maximum: the nearer candidate on ties
-            if bound[i] == -math.inf:
-                break
-            if best >= 0 and (bound[i] < best_score or (bound[i] == best_score and i > best)):
-                break
+        bound = np.where(evaluated, -math.inf, upper - d_robot)
+        i = int(np.argmax(bound))  # first maximum: the nearer candidate on ties
+        if bound[i] == -math.inf:
+            break
+        if best >= 0 and (bound[i] < best_score or (bound[i] == best_score and i > best)):
+            break
         dist, total, count = graph.distances((int(cells[i, 0]), int(cells[i, 1])))
         far = total / count
         farness[i] = far
@@ -140,9 +151,63 @@ def _argmax_distance_advantage(
         score = far - d_robot[i]
         if score > best_score or (score == best_score and i < best):
             best, best_score = i, score
-        to_others = dist[cells[:, 0], cells[:, 1]]
-        upper = np.minimum(upper, far + to_others + _BOUND_SLACK * (1.0 + far))
+        b = dist[cells[:, 0], cells[:, 1]]
+        pair = _pair_bound(x, dist[in_r], a, b) / n
+        single = far + b
+        upper = np.minimum(upper, np.minimum(single, pair) + _BOUND_SLACK * (1.0 + far))
     return best, evaluated, farness
+
+
+def _pair_bound(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    bins: int = 128,
+) -> NDArray[np.float64]:
+    """Upper bounds of ``sum_s min(a_j + x_s, b_j + y_s)`` for every ``j`` (see above).
+
+    Cells whose ``z = x - y`` falls in a bin entirely at or below ``b_j - a_j`` take the
+    ``a_j + x_s`` branch, all others the ``b_j + y_s`` branch.
+    """
+    out = np.empty(a.shape[0], dtype=np.float64)
+    _pair_bound_kernel(x, y, a, b, bins, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _pair_bound_kernel(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    bins: int,
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    n = x.shape[0]
+    lo = math.inf
+    hi = -math.inf
+    for s in range(n):
+        z = x[s] - y[s]
+        lo = min(lo, z)
+        hi = max(hi, z)
+    width = (hi - lo) / bins if hi > lo else 1.0
+    cnt = np.zeros(bins + 1, dtype=np.int64)
+    sx = np.zeros(bins + 1, dtype=np.float64)
+    sy = np.zeros(bins + 1, dtype=np.float64)
+    for s in range(n):
+        q = min(int((x[s] - y[s] - lo) / width), bins - 1)
+        cnt[q + 1] += 1
+        sx[q + 1] += x[s]
+        sy[q + 1] += y[s]
+    for q in range(bins):  # prefix sums: entry m covers bins 0 .. m-1
+        cnt[q + 1] += cnt[q]
+        sx[q + 1] += sx[q]
+        sy[q + 1] += sy[q]
+    for j in range(a.shape[0]):
+        m = int(math.floor((b[j] - a[j] - lo) / width))
+        m = min(max(m, 0), bins)
+        out[j] = a[j] * cnt[m] + sx[m] + b[j] * (n - cnt[m]) + (sy[bins] - sy[m])
 
 
 def distance_advantage_exhaustive(
