@@ -110,3 +110,33 @@ def test_prediction_map_is_recorded(room_map, tmp_path):
     assert main([*args, "--quiet"]) == 0
     doc = json.loads((out / "result.json").read_text())
     assert doc["map"]["prediction_map"] == str(room_map)
+
+
+def test_set_and_tag_options(room_map, tmp_path):
+    out = tmp_path / "ep"
+    args = ["episode", "--map", str(room_map), "--planner", "ig", "--out", str(out), "--quiet"]
+    args += ["--set", "planner.params.lambda_m=-2", "--set", "prediction.c_p_cells=inf"]
+    args += ["--set", "planner.params.gain=true", "--tag", "truth=room", "--tag", "note=x=y"]
+    assert main(args) == 0
+    doc = json.loads((out / "result.json").read_text())
+    assert doc["config"]["planner"]["params"]["lambda_m"] == -2.0
+    assert doc["config"]["planner"]["params"]["gain"] == "true"
+    assert doc["tags"] == {"truth": "room", "note": "x=y"}
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--set", "planner.params.lambda=2"], "unknown key 'lambda'"),
+        (["--set", "sensor.n_rays=3"], "sensor.n_rays: 3 is out of range"),
+        (["--set", "seed"], "expected KEY=VALUE"),
+        (["--set", "seed.x=1"], "'seed' is not a section"),
+        (["--tag", "novalue"], "--tag: expected KEY=VALUE"),
+    ],
+)
+def test_bad_set_and_tag(room_map, tmp_path, capsys, args, match):
+    out = tmp_path / "ep"
+    base = ["episode", "--map", str(room_map), "--planner", "ig", "--out", str(out), "--quiet"]
+    assert main([*base, *args]) == 2
+    assert match in capsys.readouterr().err
+    assert not out.exists()

@@ -261,6 +261,10 @@ def _parse_value(hint: Any, value: Any, meta: Mapping[str, Any], where: str) -> 
             raise ConfigError(f"{where}: expected true or false, got {value!r}")
         out = value
     elif hint is str:
+        choices = meta.get("choices") or ()
+        if isinstance(value, bool) and str(value).lower() in choices:
+            # YAML reads an unquoted `true` as a boolean; a choice of that name is meant.
+            value = str(value).lower()
         if not isinstance(value, str):
             raise ConfigError(f"{where}: expected a string, got {value!r}")
         out = value

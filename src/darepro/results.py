@@ -30,6 +30,7 @@ def result_document(
     config: EpisodeConfig,
     start_index: int | None = None,
     prediction_map: str | None = None,
+    tags: dict[str, str] | None = None,
 ) -> dict[str, Any]:
     """Return the plain-data document of one episode (see the module docstring)."""
     x, y = world.frame.center_of(start).tolist()
@@ -56,6 +57,7 @@ def result_document(
             "coverage_m2": result.coverage_m2.tolist(),
             "frontier_cells": result.frontier_cells.tolist(),
         },
+        "tags": dict(tags or {}),
         "extra": result.extra,
         "timings_s": result.timings_s,
     }

@@ -7,9 +7,10 @@ import math
 import sys
 from pathlib import Path
 
+import yaml
 from tqdm import tqdm
 
-from darepro.config import load_episode_config
+from darepro.config import EpisodeConfig, from_mapping, load_episode_config, to_mapping
 from darepro.errors import ConfigError
 from darepro.recording import (
     RecordingConfig,
@@ -62,6 +63,23 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="map the oracle predictions are drawn from (default: the true map itself)",
     )
     p.add_argument("--config", type=Path, help="episode config YAML (see README)")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="sets",
+        help="set one config value by its dotted key, e.g. planner.params.lambda_m=2 or "
+        "prediction.c_p_cells=inf (applied last; repeatable)",
+    )
+    p.add_argument(
+        "--tag",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        dest="tags",
+        help="a label stored in result.json under 'tags' (repeatable)",
+    )
     p.add_argument("--max-steps", type=int, default=None, help="step budget")
     p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -165,6 +183,41 @@ class Progress:
             self.bar.close()
 
 
+def parse_pairs(items: list[str], option: str) -> dict[str, str]:
+    """Parse ``KEY=VALUE`` strings; a malformed one is a :class:`ConfigError` naming it."""
+    out: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{option}: expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
+    """Return ``config`` with dotted ``KEY=VALUE`` assignments applied and re-validated.
+
+    Values are read as YAML scalars (``2``, ``inf``, ``naive``), never evaluated as code.
+    """
+    data = to_mapping(config)
+    for key, raw in parse_pairs(sets, "--set").items():
+        try:
+            value = yaml.safe_load(raw) if raw else ""
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: {raw!r} is not a valid value") from None
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            nxt = node.get(part) if isinstance(node, dict) else None
+            if nxt is None and isinstance(node, dict):
+                nxt = node[part] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(f"--set {key}: {part!r} is not a section of the config")
+            node = nxt
+        node[parts[-1]] = value
+    return from_mapping(EpisodeConfig, data, "config (--set)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the episode (and record it with ``--record``)."""
     if args.planner is not None:
@@ -176,6 +229,9 @@ def run(args: argparse.Namespace) -> int:
         max_steps=args.max_steps,
         planner={"name": args.planner} if args.planner is not None else None,
     )
+    if args.sets:
+        config = apply_sets(config, args.sets)
+    tags = parse_pairs(args.tags, "--tag")
     world = load_world(args.map, config)
     start, k = resolve_start(world, args.map, args.start, args.start_at)
     prediction_world = None
@@ -192,7 +248,8 @@ def run(args: argparse.Namespace) -> int:
     assert episode.result is not None
     res = episode.result
     write_result(
-        args.out / "result.json", result_document(res, world, start, config, k, prediction_map=pred)
+        args.out / "result.json",
+        result_document(res, world, start, config, k, prediction_map=pred, tags=tags),
     )
     print(
         f"{config.planner.name} on {args.map} from "
