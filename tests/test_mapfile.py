@@ -72,3 +72,12 @@ def test_segments_from_shapely():
         [0, 0, 1, 0],
         [1, 0, 1, 1],
     ]
+
+
+def test_atomic_writes_get_ordinary_permissions(tmp_path):
+    import os
+
+    write_segments(tmp_path / "m.csv", np.array([[0.0, 0.0, 1.0, 1.0]]))
+    mask = os.umask(0)
+    os.umask(mask)
+    assert (tmp_path / "m.csv").stat().st_mode & 0o777 == 0o666 & ~mask

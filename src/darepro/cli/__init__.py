@@ -12,10 +12,19 @@ import sys
 from collections.abc import Sequence
 
 from darepro import __version__
-from darepro.cli import episode, fig_maps, make_clutter, make_map, map_info, planners, view
+from darepro.cli import (
+    episode,
+    fig_maps,
+    make_clutter,
+    make_map,
+    map_info,
+    planners,
+    snapshot,
+    view,
+)
 from darepro.errors import DareproError
 
-COMMANDS = [episode, planners, make_map, map_info, make_clutter, fig_maps, view]
+COMMANDS = [episode, planners, make_map, map_info, make_clutter, fig_maps, view, snapshot]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -221,3 +221,35 @@ def distance_advantage_exhaustive(
         _, total, count = distance_field(passable, (int(r), int(c)))
         out[i] = total / count - view.candidate_d[i]
     return out
+
+
+def advantage_field(ctx: PlanningContext) -> tuple[LocalView, NDArray[np.float64]]:
+    """Return the distance advantage (metres) of every reachable cell the robot has not seen.
+
+    For an unexplored cell ``x`` of the reachable set ``R`` (predicted free), the advantage is
+    ``far(x) - d(s, x)`` with both distances through known and predicted free cells; for a
+    frontier cell it is the planner's own score (``d(s, t)`` through known free cells). Other
+    cells are NaN. One exact search per cell: meant for figures (Fig. 2), not for planning.
+
+    Returns
+    -------
+    view : LocalView
+    field : ndarray of shape view.window.shape, float64
+
+    """
+    view = local_view(ctx)
+    win = view.window
+    s = ctx.frame.cell_size
+    graph = WindowGraph(passable_window(view))
+    reach, _, _ = graph.distances((ctx.robot[0] - win.r0, ctx.robot[1] - win.c0))
+    field = np.full(win.shape, np.nan)
+    unexplored = np.isfinite(reach) & view.predicted
+    for r, c in np.argwhere(unexplored):
+        _, total, count = graph.distances((int(r), int(c)))
+        field[r, c] = (total / count - reach[r, c]) * s
+    cw = view.to_window(view.candidates, ctx.frame.shape[1])
+    for (r, c), d in zip(cw.tolist(), view.candidate_d.tolist(), strict=True):
+        if np.isfinite(reach[r, c]):
+            _, total, count = graph.distances((r, c))
+            field[r, c] = (total / count - d) * s
+    return view, field

@@ -1,0 +1,75 @@
+"""``darepro snapshot``: the planner state early in an episode, for Fig. 2."""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+
+import numpy as np
+
+from darepro.cli.episode import resolve_start
+from darepro.config import load_episode_config
+from darepro.errors import ConfigError
+from darepro.sim.episode import Episode
+from darepro.sim.planners import PlanningContext
+from darepro.sim.planners.distance_advantage import advantage_field
+from darepro.world import load_world
+from darepro.world.mapfile import write_bytes_atomic
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``snapshot`` subcommand."""
+    p = sub.add_parser(
+        "snapshot",
+        help="save the distance-advantage state at one planning step of an episode (Fig. 2)",
+        description="Run a distance-advantage episode up to the first plan at or after "
+        "--step and save the robot's map, its frontiers, the local window and the distance "
+        "advantage of every reachable unexplored cell to an .npz file.",
+    )
+    p.add_argument("--map", required=True, type=Path, help="wall-segment CSV file")
+    p.add_argument("--start", type=int, default=0, metavar="K", help="start location index")
+    p.add_argument("--seed", type=int, default=None, help="episode seed")
+    p.add_argument(
+        "--step", type=int, required=True, help="snapshot at the first plan at or after this step"
+    )
+    p.add_argument("--config", type=Path, help="episode config YAML")
+    p.add_argument("--out", required=True, type=Path, help="output .npz file")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the episode to the snapshot step and write the state."""
+    if args.step < 0:
+        raise ConfigError(f"--step: {args.step} is out of range; expected >= 0")
+    config = load_episode_config(args.config, seed=args.seed, planner={"name": "da"})
+    world = load_world(args.map, config)
+    start, _ = resolve_start(world, args.map, args.start, None)
+    episode = Episode(world, start, config)
+    for rec in episode.run():
+        if rec.step >= args.step and rec.decision is not None:
+            ctx = PlanningContext(
+                rec.cell, rec.robot_map, world.frame, config, episode.services, rec.step
+            )
+            view, field = advantage_field(ctx)
+            buf = io.BytesIO()
+            np.savez_compressed(
+                buf,
+                grid=rec.robot_map.grid,
+                frontier=rec.robot_map.frontier,
+                window=np.array(view.window.bounds, dtype=np.int64),
+                advantage=field,
+                robot=np.array(rec.cell, dtype=np.int64),
+                goal=np.array(rec.decision.goal, dtype=np.int64),
+                path=rec.decision.path,
+                origin_xy=np.array(world.frame.origin_xy),
+                cell_size=np.float64(world.frame.cell_size),
+                step=np.int64(rec.step),
+                distance_m=np.float64(rec.distance_m),
+            )
+            write_bytes_atomic(args.out, buf.getvalue())
+            print(f"snapshot of {args.map} start {args.start} at step {rec.step}: {args.out}")
+            return 0
+    raise ConfigError(
+        f"--step: the episode ended at step {rec.step} before reaching step {args.step}"
+    )
