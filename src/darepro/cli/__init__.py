@@ -21,10 +21,21 @@ from darepro.cli import (
     planners,
     snapshot,
     view,
+    write_config,
 )
 from darepro.errors import DareproError
 
-COMMANDS = [episode, planners, make_map, map_info, make_clutter, fig_maps, view, snapshot]
+COMMANDS = [
+    episode,
+    planners,
+    make_map,
+    map_info,
+    make_clutter,
+    fig_maps,
+    view,
+    snapshot,
+    write_config,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,42 @@
+"""darepro: the whole reproduction of "Information Gain Is Not All You Need".
+
+    snakemake --cores 2                      # everything, into results/
+    snakemake --cores 2 results/tables/table1.md     # one table (only its episodes run)
+    snakemake --configfile workflow/smoke.yaml --cores 2 --config results=.test-run/results
+
+Results path scheme (under config["results"], default results/):
+
+    maps/{env}_cluttered/{truth,prediction}_s{k}.csv    cluttered maps, one per start
+    episodes/{truth}/{prediction}/{planner}/{variant}/s{k}/result.json, recording.rrd
+    logs/...                                             one log per job
+    summary/{experiment}.csv, summary/episodes.csv      episode tables (aggregate)
+    tables/table1.{csv,md,tex}, table2.*, comparisons.csv
+    figures/fig1_lambda, fig2_da_snapshot, fig3_maps, fig4_coverage, fig5_cp (.png, .pdf)
+    REPORT.md, check.md
+
+See src/darepro/experiments.py for what {truth}, {prediction} and {variant} mean; the rules
+only call the darepro command line and hold no algorithm code.
+"""
+
+from pathlib import Path
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+# The defaults, found from the Snakefile so that any working directory (-d) works;
+# --configfile FILE and --config KEY=VALUE are merged on top.
+configfile: str(Path(workflow.basedir) / "workflow" / "config.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/maps.smk"
+include: "workflow/rules/episodes.smk"
+include: "workflow/rules/analysis.smk"
+
+
+rule all:
+    input:
+        f"{RESULTS}/REPORT.md",
+        f"{RESULTS}/check.md",

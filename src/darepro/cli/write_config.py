@@ -1,0 +1,37 @@
+"""``darepro write-config``: save the workflow's effective configuration as YAML."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import yaml
+
+from darepro.errors import ConfigError
+from darepro.world.mapfile import write_text_atomic
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``write-config`` subcommand."""
+    p = sub.add_parser(
+        "write-config",
+        help="write a configuration given as JSON to a YAML file (used by the workflow)",
+        description="Write the workflow configuration (JSON text, as Snakemake holds it after "
+        "merging --configfile and --config) to a YAML file that the analysis commands read.",
+    )
+    p.add_argument("config", help="the configuration as a JSON object")
+    p.add_argument("--out", required=True, type=Path, help="YAML file to write")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the file."""
+    try:
+        data = json.loads(args.config)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"write-config: the configuration is not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"write-config: expected a JSON object, got {type(data).__name__}")
+    write_text_atomic(args.out, yaml.safe_dump(data, sort_keys=True))
+    return 0

@@ -1,0 +1,40 @@
+"""The Snakemake workflow: it parses, lints, dry-runs locally and through SLURM."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile")]
+
+
+def _run(args, cwd):
+    return subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
+
+
+def test_dry_run_of_the_full_reproduction(tmp_path):
+    proc = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout + proc.stderr
+    assert "episode" in out and "390" in out.split("episode", 1)[1][:40]
+
+
+def test_lint_passes(tmp_path):
+    proc = _run(["--lint"], tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_slurm_profile_dry_run(tmp_path):
+    proc = _run(
+        ["-n", "--profile", str(ROOT / "workflow/profiles/slurm"), "--quiet", "rules"], tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_a_bad_config_is_rejected_when_the_workflow_loads(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("starts: 0\n")
+    proc = _run(["-n", "--cores", "1", "--configfile", str(bad)], tmp_path)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert "0 is less than the minimum of 1" in out and "'starts'" in out

@@ -1,0 +1,94 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: darepro workflow configuration (workflow/config.yaml)
+type: object
+additionalProperties: false
+properties:
+  results:
+    type: string
+    default: results
+    description: directory (relative to the working directory) receiving every output
+  maps:
+    type: object
+    minProperties: 1
+    additionalProperties:
+      type: string
+      pattern: "\\.csv$"
+    propertyNames:
+      pattern: "^[a-z][a-z0-9]*$"
+  starts:
+    type: integer
+    minimum: 1
+    maximum: 10
+  seed:
+    type: integer
+    minimum: 0
+  lambda_default:
+    type: number
+  record:
+    type: object
+    additionalProperties: false
+    properties:
+      enabled: {type: boolean}
+      grid_every: {type: integer, minimum: 1}
+    required: [enabled, grid_every]
+  table1:
+    type: object
+    additionalProperties: false
+    properties:
+      envs:
+        type: array
+        items: {type: string}
+        minItems: 1
+    required: [envs]
+  fig4:
+    type: object
+    additionalProperties: false
+    properties:
+      env: {type: string}
+    required: [env]
+  fig1:
+    type: object
+    additionalProperties: false
+    properties:
+      env: {type: string}
+      lambdas:
+        type: array
+        items: {type: number}
+        minItems: 2
+    required: [env, lambdas]
+  fig5:
+    type: object
+    additionalProperties: false
+    properties:
+      env: {type: string}
+      c_p:
+        type: array
+        items:
+          anyOf:
+            - {type: number, minimum: 0}
+            - {type: string, enum: [inf]}
+        minItems: 2
+    required: [env, c_p]
+  table2:
+    type: object
+    additionalProperties: false
+    properties:
+      env: {type: string}
+      clutter_seed: {type: integer, minimum: 0}
+    required: [env, clutter_seed]
+  fig2:
+    type: object
+    additionalProperties: false
+    properties:
+      env: {type: string}
+      start: {type: integer, minimum: 0}
+      step: {type: integer, minimum: 0}
+    required: [env, start, step]
+  stats:
+    type: object
+    additionalProperties: false
+    properties:
+      bootstrap_samples: {type: integer, minimum: 100}
+      bootstrap_seed: {type: integer, minimum: 0}
+    required: [bootstrap_samples, bootstrap_seed]
+required: [maps, starts, seed, lambda_default, record, table1, fig4, fig1, fig5, table2, fig2, stats]
