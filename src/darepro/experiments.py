@@ -91,7 +91,7 @@ class EpisodeKey:
         return self.truth.removesuffix(CLUTTERED)
 
     def settings(self) -> dict[str, str]:
-        """The ``--set`` assignments of this episode's planner settings."""
+        """Return the ``--set`` assignments of this episode's planner settings."""
         if self.planner == "nf":
             return {}
         if self.planner == "da":
@@ -110,19 +110,19 @@ class EpisodeKey:
 
 
 def nf_key(truth: str, start: int) -> EpisodeKey:
-    """The nearest-frontier episode on ``truth`` from ``start``."""
+    """Return the nearest-frontier episode on ``truth`` from ``start``."""
     return EpisodeKey(truth, "same", "nf", "base", start)
 
 
 def da_key(truth: str, prediction: str, c_p: float, start: int) -> EpisodeKey:
-    """A distance-advantage episode."""
+    """Return a distance-advantage episode."""
     return EpisodeKey(truth, prediction, "da", f"cp{fmt(c_p)}", start)
 
 
 def ig_key(
     truth: str, prediction: str, gain: str, lam: float, c_p: float, start: int
 ) -> EpisodeKey:
-    """An information-gain episode, canonical (``lambda = 0`` is nearest frontier)."""
+    """Return an information-gain episode, canonical (``lambda = 0`` is nearest frontier)."""
     if float(lam) == 0.0:
         return nf_key(truth, start)
     if gain == "true":
