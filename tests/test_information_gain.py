@@ -14,7 +14,7 @@ from darepro.sim.gain import (
     bits_of_patch,
     naive_footprint,
     pack_rows,
-    ray_trie,
+    ray_table,
     tree_gains,
     tree_of_paths,
     true_footprint,
@@ -75,12 +75,19 @@ def test_ray_trie_casts_exactly_the_plain_traversal(seed):
         ref = naive_footprint_reference(occ, cell, 19, 360, theta0, 18.0)
         fast = naive_footprint(occ, cell, 19, 360, theta0, 18.0)
         assert np.array_equal(fast, bits_of_patch(ref))
-        # and the trie walk used by the cache agrees with the same traversal
-        tr = ray_trie(360, theta0, 18.0, 19)
-        assert len(tr.dr) == len(tr.children) + 1
+    t = ray_table(360, theta0, 18.0, 19)
+    # every patch cell a ray crosses knows the ray and where along it
+    for k in range(0, 360, 37):
+        for m in range(int(t.length[k])):
+            cell = (t.dr[k, m] + 19) * 39 + t.dc[k, m] + 19
+            span = slice(t.cell_start[cell], t.cell_start[cell + 1])
+            assert (k, m) in set(
+                zip(t.cell_ray[span].tolist(), t.cell_index[span].tolist(), strict=True)
+            )
 
 
 def test_naive_cache_equals_fresh_casts_while_occluders_change():
+    """Cached viewpoints walk only the rays through changed cells; the result is the same."""
     w, _ = world_of("pillared_hall")
     cache = FootprintCache(w, w.frame, 0.4, SensorConfig(n_rays=360), capacity=8)
     rng = np.random.default_rng(2)

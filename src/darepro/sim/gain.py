@@ -91,110 +91,76 @@ def naive_footprint(
         outside the grid never).
 
     """
+    t = ray_table(n_rays, theta0, max_range_cells, p)
+    stops = np.zeros(n_rays, dtype=np.uint8)
     out = np.zeros(2 * p + 1, dtype=np.uint64)
-    _cast_rays(occluders, cell[0], cell[1], p, n_rays, theta0, max_range_cells, out)
+    _walk_all(occluders, cell[0], cell[1], t.dr, t.dc, t.length, stops)
+    _union(t.prefix, stops, out)
     return out
 
 
-@numba.njit(cache=True)
-def _cast_rays(
-    occ: NDArray[np.bool_],
-    r: int,
-    c: int,
-    p: int,
-    n_rays: int,
-    theta0: float,
-    rng: float,
-    out: NDArray[np.uint64],
-) -> None:  # pragma: no cover - compiled
-    """Amanatides-Woo traversal of each ray from the centre of cell (r, c), into row words."""
-    h, w = occ.shape
-    one = np.uint64(1)
-    out[p] |= one << np.uint64(p)
-    for k in range(n_rays):
-        a = theta0 + 2.0 * math.pi * k / n_rays
-        dx = math.cos(a)
-        dy = math.sin(a)
-        cx = 0  # offsets from the viewpoint cell
-        cy = 0
-        step_x = 1 if dx > 0 else -1
-        step_y = 1 if dy > 0 else -1
-        t_max_x = (0.5 / abs(dx)) if dx != 0 else math.inf
-        t_max_y = (0.5 / abs(dy)) if dy != 0 else math.inf
-        t_dx = (1.0 / abs(dx)) if dx != 0 else math.inf
-        t_dy = (1.0 / abs(dy)) if dy != 0 else math.inf
-        while True:
-            if t_max_x < t_max_y:
-                t = t_max_x
-                cx += step_x
-                t_max_x += t_dx
-            else:
-                t = t_max_y
-                cy += step_y
-                t_max_y += t_dy
-            if t >= rng or abs(cx) > p or abs(cy) > p:
-                break
-            rr = r + cy
-            cc = c + cx
-            if rr < 0 or cc < 0 or rr >= h or cc >= w:
-                break
-            out[cy + p] |= one << np.uint64(cx + p)
-            if occ[rr, cc]:
-                break
-
-
 @dataclass(frozen=True, eq=False)
-class RayTrie:
-    """The cells every ray of a naive scan crosses, merged into a tree by common prefix.
+class RayTable:
+    """The cells each ray of a naive scan crosses, the same from every cell centre.
 
     Rays start at a cell centre with fixed directions, so the sequence of cell offsets each
-    one crosses (up to its range and the patch edge) is the same for every viewpoint. Walking
-    this tree from the centre, and not descending below an occupied cell, visits exactly the
-    cells the rays would cross, once each.
+    one crosses (up to its range and the patch edge) is the same for every viewpoint; a
+    footprint is then just how far along its sequence each ray got.
 
     Parameters
     ----------
-    dr, dc : ndarray of shape (T,), int64
-        Offset of each node from the viewpoint; node 0 is the viewpoint itself.
-    child_start : ndarray of shape (T + 1,), int64
-        CSR offsets into ``children``.
-    children : ndarray of shape (T - 1,), int64
+    dr, dc : ndarray of shape (n_rays, L), int64
+        Offsets of the cells ray ``k`` crosses after the centre, in order.
+    length : ndarray of shape (n_rays,), int64
+        Number of cells in each sequence.
+    prefix : ndarray of shape (n_rays, L + 1, 2p+1), uint64
+        Row words of the centre plus the first ``m`` cells of ray ``k``.
+    cell_start : ndarray of shape ((2p+1)**2 + 1,), int64
+        CSR offsets, per patch cell, into ``cell_ray`` and ``cell_index``.
+    cell_ray, cell_index : ndarray of shape (E,), int64
+        The rays crossing each patch cell, and where along them it lies.
 
     """
 
     dr: NDArray[np.int64]
     dc: NDArray[np.int64]
-    child_start: NDArray[np.int64]
-    children: NDArray[np.int64]
+    length: NDArray[np.int64]
+    prefix: NDArray[np.uint64]
+    cell_start: NDArray[np.int64]
+    cell_ray: NDArray[np.int64]
+    cell_index: NDArray[np.int64]
 
 
 @functools.lru_cache(maxsize=8)
-def ray_trie(n_rays: int, theta0: float, max_range_cells: float, p: int) -> RayTrie:
-    """Return the :class:`RayTrie` of ``n_rays`` rays (cached per argument tuple)."""
-    seqs = np.zeros((n_rays, 4 * p + 8, 2), dtype=np.int64)
-    lengths = np.zeros(n_rays, dtype=np.int64)
-    _ray_offsets(n_rays, theta0, max_range_cells, p, seqs, lengths)
-    key_of: dict[tuple[int, int, int], int] = {}
-    dr, dc, parent = [0], [0], [-1]
+def ray_table(n_rays: int, theta0: float, max_range_cells: float, p: int) -> RayTable:
+    """Return the :class:`RayTable` of ``n_rays`` rays (cached per argument tuple)."""
+    size = 2 * p + 1
+    cap = 4 * p + 8
+    seqs = np.zeros((n_rays, cap, 2), dtype=np.int64)
+    length = np.zeros(n_rays, dtype=np.int64)
+    _ray_offsets(n_rays, theta0, max_range_cells, p, seqs, length)
+    L = int(length.max()) if n_rays else 0
+    dr = np.ascontiguousarray(seqs[:, :L, 0])
+    dc = np.ascontiguousarray(seqs[:, :L, 1])
+    one = np.uint64(1)
+    prefix = np.zeros((n_rays, L + 1, size), dtype=np.uint64)
+    prefix[:, :, p] = one << np.uint64(p)
     for k in range(n_rays):
-        node = 0
-        for q in range(int(lengths[k])):
-            key = (node, int(seqs[k, q, 0]), int(seqs[k, q, 1]))
-            nxt = key_of.get(key)
-            if nxt is None:
-                nxt = len(dr)
-                key_of[key] = nxt
-                dr.append(key[1])
-                dc.append(key[2])
-                parent.append(node)
-            node = nxt
-    par = np.array(parent, dtype=np.int64)
-    order = np.argsort(par[1:], kind="stable") + 1
-    counts = np.bincount(par[1:], minlength=len(par))
-    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return RayTrie(
-        np.array(dr, dtype=np.int64), np.array(dc, dtype=np.int64), start, order.astype(np.int64)
+        for m in range(int(length[k])):
+            prefix[k, m + 1] = prefix[k, m]
+            prefix[k, m + 1, dr[k, m] + p] |= one << np.uint64(int(dc[k, m]) + p)
+        prefix[k, int(length[k]) + 1 :] = prefix[k, int(length[k])]
+    ks, ms = np.nonzero(np.arange(L)[None, :] < length[:, None])
+    cells = (dr[ks, ms] + p) * size + (dc[ks, ms] + p)
+    order = np.lexsort((ms, ks, cells))
+    counts = np.bincount(cells, minlength=size * size)
+    cell_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    table = RayTable(
+        dr, dc, length, prefix, cell_start, ks[order].astype(np.int64), ms[order].astype(np.int64)
     )
+    for arr in (dr, dc, length, prefix, cell_start, table.cell_ray, table.cell_index):
+        arr.setflags(write=False)
+    return table
 
 
 @numba.njit(cache=True)
@@ -238,39 +204,57 @@ def _ray_offsets(
 
 
 @numba.njit(cache=True)
-def _cast_trie(
+def _walk(
     occ: NDArray[np.bool_],
     r: int,
     c: int,
-    p: int,
     dr: NDArray[np.int64],
     dc: NDArray[np.int64],
-    child_start: NDArray[np.int64],
-    children: NDArray[np.int64],
-    stack: NDArray[np.int64],
-    out: NDArray[np.uint64],
-) -> None:  # pragma: no cover - compiled
-    """Mark the cells of the ray trie reachable from (r, c) without passing an occluder."""
+    length: int,
+    j: int,
+) -> int:  # pragma: no cover - compiled
+    """Walk one ray from index ``j``; return how many of its cells it crosses.
+
+    The ray stops after the first occupied cell, or before the first cell outside the grid.
+    """
     h, w = occ.shape
-    one = np.uint64(1)
-    out[p] |= one << np.uint64(p)
-    sp = 0
-    for k in range(child_start[0], child_start[1]):
-        stack[sp] = children[k]
-        sp += 1
-    while sp > 0:
-        sp -= 1
-        v = stack[sp]
-        rr = r + dr[v]
-        cc = c + dc[v]
+    while j < length:
+        rr = r + dr[j]
+        cc = c + dc[j]
         if rr < 0 or cc < 0 or rr >= h or cc >= w:
-            continue
-        out[dr[v] + p] |= one << np.uint64(dc[v] + p)
+            return j
+        j += 1
         if occ[rr, cc]:
-            continue
-        for k in range(child_start[v], child_start[v + 1]):
-            stack[sp] = children[k]
-            sp += 1
+            return j
+    return j
+
+
+@numba.njit(cache=True)
+def _walk_all(
+    occ: NDArray[np.bool_],
+    r: int,
+    c: int,
+    dr: NDArray[np.int64],
+    dc: NDArray[np.int64],
+    length: NDArray[np.int64],
+    stops: NDArray[np.uint8],
+) -> None:  # pragma: no cover - compiled
+    for k in range(dr.shape[0]):
+        stops[k] = _walk(occ, r, c, dr[k], dc[k], length[k], 0)
+
+
+@numba.njit(cache=True)
+def _union(
+    prefix: NDArray[np.uint64], stops: NDArray[np.uint8], out: NDArray[np.uint64]
+) -> None:  # pragma: no cover
+    """OR the crossed cells of every ray (its prefix up to its stop) into ``out``."""
+    size = out.shape[0]
+    for q in range(size):
+        out[q] = np.uint64(0)
+    for k in range(stops.shape[0]):
+        pk = prefix[k, stops[k]]
+        for q in range(size):
+            out[q] |= pk[q]
 
 
 @numba.njit(cache=True)
@@ -308,52 +292,76 @@ def _gather_naive(
     p: int,
     dr: NDArray[np.int64],
     dc: NDArray[np.int64],
-    child_start: NDArray[np.int64],
-    children: NDArray[np.int64],
+    length: NDArray[np.int64],
+    prefix: NDArray[np.uint64],
+    cell_start: NDArray[np.int64],
+    cell_ray: NDArray[np.int64],
+    cell_index: NDArray[np.int64],
     slot_of: NDArray[np.int64],
     occ_store: NDArray[np.uint64],
     fp_store: NDArray[np.uint64],
+    stop_store: NDArray[np.uint8],
     n_slots: int,
     out: NDArray[np.uint64],
 ) -> tuple[int, int]:  # pragma: no cover - compiled
-    """Fill ``out`` with the naive footprint of each node, reusing cached ones that are valid.
+    """Fill ``out`` with the naive footprint of each node, updating cached ones.
 
-    A cached footprint stays valid while no cell it contains changed occluder state (a ray's
-    traversal only reads the cells it crosses). Returns (slots used, footprints cast), or
-    (-1 - slots used, footprints cast) when the store filled up (grow it and call again).
+    A cached viewpoint keeps how far each ray got. Only the rays that cross a cell whose
+    occluder state changed are walked again, from the first such cell on (a ray's
+    traversal only reads the cells it crosses); the footprint is then the union of the
+    rays' prefixes. Returns (slots used, rays walked), or (-1 - slots used, rays walked)
+    when the store filled up (grow it and call again).
     """
     size = 2 * p + 1
+    n_rays = dr.shape[0]
     tmp = np.zeros(size, dtype=np.uint64)
-    stack = np.zeros(dr.shape[0], dtype=np.int64)
-    cast = 0
+    first = np.full(n_rays, -1, dtype=np.int64)
+    walked = 0
     zero = np.uint64(0)
+    one = np.uint64(1)
     for i in range(nodes.shape[0]):
         v = nodes[i]
         r = v // w
         c = v - r * w
         _patch_bits(occ_bits, r, c, p, tmp)
         slot = slot_of[v]
-        valid = slot >= 0
-        if valid:
+        if slot < 0:
+            if n_slots >= fp_store.shape[0]:
+                return -1 - n_slots, walked
+            slot = n_slots
+            n_slots += 1
+            slot_of[v] = slot
+            _walk_all(occ, r, c, dr, dc, length, stop_store[slot])
+            walked += n_rays
+            _union(prefix, stop_store[slot], fp_store[slot])
+        else:
+            changed = False
             for q in range(size):
-                if ((tmp[q] ^ occ_store[slot, q]) & fp_store[slot, q]) != zero:
-                    valid = False
-                    break
-        if not valid:
-            if slot < 0:
-                if n_slots >= fp_store.shape[0]:
-                    return -1 - n_slots, cast  # full: report the slots taken so far
-                slot = n_slots
-                n_slots += 1
-                slot_of[v] = slot
-            for q in range(size):
-                fp_store[slot, q] = zero
-            _cast_trie(occ, r, c, p, dr, dc, child_start, children, stack, fp_store[slot])
-            cast += 1
+                diff = (tmp[q] ^ occ_store[slot, q]) & fp_store[slot, q]
+                while diff != zero:
+                    low = diff & (~diff + one)  # lowest set bit
+                    j = 0
+                    while (low >> np.uint64(j)) != one:
+                        j += 1
+                    diff ^= low
+                    cell = q * size + j
+                    for e in range(cell_start[cell], cell_start[cell + 1]):
+                        k = cell_ray[e]
+                        m = cell_index[e]
+                        if m < stop_store[slot, k] and (first[k] < 0 or m < first[k]):
+                            first[k] = m
+                            changed = True
+            if changed:
+                for k in range(n_rays):
+                    if first[k] >= 0:
+                        stop_store[slot, k] = _walk(occ, r, c, dr[k], dc[k], length[k], first[k])
+                        walked += 1
+                        first[k] = -1
+                _union(prefix, stop_store[slot], fp_store[slot])
         for q in range(size):
             occ_store[slot, q] = tmp[q]
             out[i, q] = fp_store[slot, q]
-    return n_slots, cast
+    return n_slots, walked
 
 
 @numba.njit(cache=True)
@@ -494,17 +502,21 @@ class FootprintCache:
         self._n = 0
         self._fp: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
         self._occ: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
+        self._stops: NDArray[np.uint8] = np.zeros((0, sensor.n_rays), dtype=np.uint8)
         self._grow(capacity)
         self.computed = 0
+        self.rays_walked = 0
 
     def _grow(self, cap: int) -> None:
         size = 2 * self.radius + 1
         fp = np.zeros((cap, size), dtype=np.uint64)
         occ = np.zeros((cap, size), dtype=np.uint64)
+        stops = np.zeros((cap, self.sensor.n_rays), dtype=np.uint8)
         if self._n:
             fp[: self._n] = self._fp[: self._n]
             occ[: self._n] = self._occ[: self._n]
-        self._fp, self._occ = fp, occ
+            stops[: self._n] = self._stops[: self._n]
+        self._fp, self._occ, self._stops = fp, occ, stops
 
     def true(self, nodes: NDArray[np.int64]) -> NDArray[np.uint64]:
         """Footprints of the real scans from cells ``nodes`` (flat indices), each computed once."""
@@ -555,26 +567,30 @@ class FootprintCache:
         """Footprints of rays cast from cells ``nodes`` over the full-grid ``occluders``."""
         out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
         rng = self.sensor.max_range_m / self.frame.cell_size
-        trie = ray_trie(self.sensor.n_rays, self.theta0, rng, self.radius)
+        t = ray_table(self.sensor.n_rays, self.theta0, rng, self.radius)
         occ_bits = pack_rows(occluders)
         while True:
-            n, cast = _gather_naive(
+            n, walked = _gather_naive(
                 nodes,
                 self.frame.shape[1],
                 occluders,
                 occ_bits,
                 self.radius,
-                trie.dr,
-                trie.dc,
-                trie.child_start,
-                trie.children,
+                t.dr,
+                t.dc,
+                t.length,
+                t.prefix,
+                t.cell_start,
+                t.cell_ray,
+                t.cell_index,
                 self._slot_of,
                 self._occ,
                 self._fp,
+                self._stops,
                 self._n,
                 out,
             )
-            self.computed += cast
+            self.rays_walked += walked
             if n >= 0:
                 self._n = n
                 return out
