@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 from darepro import __version__
 from darepro.cli import (
+    aggregate,
     episode,
     fig_maps,
     make_clutter,
@@ -35,6 +36,7 @@ COMMANDS = [
     view,
     snapshot,
     write_config,
+    aggregate,
 ]
 
 
