@@ -18,6 +18,7 @@ from darepro.cli import (
     fig_maps,
     make_clutter,
     make_map,
+    make_table,
     map_info,
     planners,
     snapshot,
@@ -37,6 +38,7 @@ COMMANDS = [
     snapshot,
     write_config,
     aggregate,
+    make_table,
 ]
 
 

@@ -1,0 +1,76 @@
+"""``darepro make-table``: Table I, Table II or the paired comparisons, as CSV, MD and TeX."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+TABLES = ("table1", "table2", "comparisons")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``make-table`` subcommand."""
+    p = sub.add_parser(
+        "make-table",
+        help="write Table I, Table II or the paired comparisons (CSV, Markdown, LaTeX)",
+        description="Compute a table from an episode table (darepro aggregate) and the "
+        "workflow config, beside the paper's numbers, and write PREFIX.csv, PREFIX.md and "
+        "PREFIX.tex.",
+    )
+    p.add_argument("table", choices=TABLES, help="which table")
+    p.add_argument("--episodes", required=True, type=Path, help="episode CSV (darepro aggregate)")
+    p.add_argument("--config", required=True, type=Path, help="workflow config YAML")
+    p.add_argument(
+        "--out-prefix", required=True, type=Path, help="output path without suffix, e.g. t/table1"
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute the table and write its three files."""
+    from darepro.analysis.episodes import ResultFileError, read_episodes
+    from darepro.analysis.experiments import in_config, load_analysis_config
+    from darepro.analysis.paper import load_paper_values
+    from darepro.analysis.table_text import (
+        comparisons_latex,
+        comparisons_markdown,
+        frame_csv,
+        table1_latex,
+        table1_markdown,
+        table2_latex,
+        table2_markdown,
+    )
+    from darepro.analysis.tables import comparisons, table1, table2
+    from darepro.world.mapfile import write_text_atomic
+
+    cfg = load_analysis_config(args.config)
+    frame = in_config(read_episodes(args.episodes), cfg)
+    paper = load_paper_values()
+    if args.table == "comparisons":
+        t = comparisons(frame, cfg)
+        found = len(t)
+        md, tex = comparisons_markdown(t, cfg), comparisons_latex(t, cfg)
+    else:
+        t = table1(frame, cfg, paper) if args.table == "table1" else table2(frame, cfg, paper)
+        found = int(t["found"].sum())
+        render = (
+            (table1_markdown, table1_latex)
+            if args.table == "table1"
+            else (table2_markdown, table2_latex)
+        )
+        md, tex = render[0](t, cfg), render[1](t, cfg)
+        for r in t[t["flag"] != ""].itertuples():
+            print(f"darepro: warning: {args.table} {r.label}: {r.flag}", file=sys.stderr)
+    if found == 0:
+        raise ResultFileError(
+            f"{args.episodes}: no episode matches {args.table} under {args.config}; expected "
+            "the runs the config defines"
+        )
+    texts = {".csv": frame_csv(t), ".md": md, ".tex": tex}
+    prefix = args.out_prefix
+    for suffix, text in texts.items():
+        target = prefix.parent / (prefix.name + suffix)
+        write_text_atomic(target, text)
+        print(target)
+    return 0
