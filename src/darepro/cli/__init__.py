@@ -17,6 +17,7 @@ from darepro.cli import (
     episode,
     fig_maps,
     make_clutter,
+    make_figure,
     make_map,
     make_table,
     map_info,
@@ -39,6 +40,7 @@ COMMANDS = [
     write_config,
     aggregate,
     make_table,
+    make_figure,
 ]
 
 

@@ -1,0 +1,95 @@
+"""Fig. 5 of the paper: distance at completion against the prediction range c_p.
+
+DA and IG (naive gain, ``lambda_default``) in ``fig5.env``: mean d_T with one-std error bars
+(sample std) per c_p, NF as a flat line with its one-std band. The c_p values are placed
+at equal steps, in increasing order, with unlimited range (``inf``) last and labelled ∞;
+the positions are the union of ours and those the paper quotes. The paper's DA values and
+its NF, quoted in the LaTeX comments below its Fig. 5 (office, no std), are drawn as grey
+hollow markers and a grey dashed line. The right panel divides every mean by its own NF
+mean, ours by ours and the paper's by the paper's, so that our maps and the paper's can be
+compared.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from darepro.analysis.experiments import AnalysisConfig, required
+from darepro.analysis.paper import PaperValues
+from darepro.analysis.plotting import COLOURS, PAPER_COLOUR, save_png_pdf
+from darepro.analysis.series import c_p_series, nf_reference
+from darepro.analysis.stats import Summary
+from darepro.analysis.table_text import c_p_label
+
+
+def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -> Figure:
+    """Draw Fig. 5 from :func:`darepro.analysis.series.c_p_series` and NF's summary."""
+    quoted = paper.fig5_da_points
+    values = sorted(set(series["c_p"].tolist()) | {c for c, _ in quoted})
+    pos = {v: i for i, v in enumerate(values)}
+    fig = Figure(figsize=(10.0, 4.2), layout="constrained")
+    ax, rx = fig.subplots(1, 2)
+    _nf_line(ax, nf.mean, nf.std, len(values))
+    _nf_line(rx, 1.0, nf.std / nf.mean if nf.n else math.nan, len(values))
+    for planner, dx in (("da", -0.06), ("ig", 0.06)):
+        s = series[(series["planner"] == planner) & (series["n"] > 0)]
+        if s.empty:
+            continue
+        x = np.array([pos[v] for v in s["c_p"]]) + dx
+        style = {"marker": "o", "markersize": 5, "capsize": 3, "color": COLOURS[planner]}
+        name = "DA" if planner == "da" else "IG (naive gain)"
+        ax.errorbar(x, s["mean"], yerr=s["std"].fillna(0.0), label=f"{name}, ours", **style)
+        rx.errorbar(x, s["ratio_nf"], yerr=(s["std"] / nf.mean).fillna(0.0), **style)
+    paper_x = [pos[c] for c, _ in quoted]
+    paper_da = np.array([v for _, v in quoted])
+    hollow = {
+        "marker": "D",
+        "markersize": 6,
+        "markerfacecolor": "none",
+        "color": PAPER_COLOUR,
+        "linestyle": "--",
+        "linewidth": 0.8,
+    }
+    ax.plot(paper_x, paper_da, label=f"DA, paper ({paper.fig5_environment})", **hollow)
+    ax.axhline(paper.fig5_nf.mean, color=PAPER_COLOUR, linestyle="--", linewidth=1.0)
+    ax.plot([], [], color=PAPER_COLOUR, linestyle="--", label="NF, paper")
+    rx.plot(paper_x, paper_da / paper.fig5_nf.mean, **hollow)
+    for a in (ax, rx):
+        a.set_xticks(range(len(values)))
+        a.set_xticklabels([c_p_label(v) for v in values])
+        a.set_xlabel("prediction range c_p (cells)")
+        a.grid(True, alpha=0.3)
+    ax.set_ylabel("distance at completion d_T (m)")
+    rx.set_ylabel("d_T / NF's mean d_T")
+    n = int(series["expected"].max()) if len(series) else 0
+    ax.set_title(f"Fig. 5: d_T against c_p, {env}, mean ± 1 std over {n} starts", fontsize=10)
+    rx.set_title("ratio to nearest frontier (ours / ours, paper / paper)", fontsize=10)
+    ax.legend(fontsize=8)
+    notes = [f"{r.label}: {r.note}" for r in series.itertuples() if r.note]
+    if notes:
+        fig.supxlabel("† " + "; ".join(notes), fontsize=7, color="#a00000")
+    return fig
+
+
+def _nf_line(ax: Axes, mean: float, std: float, width: int) -> None:
+    if not math.isfinite(mean):
+        return
+    ax.axhline(mean, color=COLOURS["nf"], linewidth=1.5, label="NF, ours")
+    if math.isfinite(std):
+        ax.axhspan(mean - std, mean + std, color=COLOURS["nf"], alpha=0.12)
+    ax.set_xlim(-0.5, width - 0.5)
+
+
+def fig5(
+    frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues, out: str | Path
+) -> list[Path]:
+    """Compute Fig. 5's points from an episode table and write it as PNG and PDF."""
+    env = required(cfg.fig5_env, cfg, "fig5")
+    series = c_p_series(frame, cfg, paper)
+    return save_png_pdf(draw_fig5(series, nf_reference(frame, cfg, env), paper, env), out)
