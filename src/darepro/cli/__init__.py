@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from darepro import __version__
 from darepro.cli import (
     aggregate,
+    check,
     episode,
     fig_maps,
     make_clutter,
@@ -41,6 +42,7 @@ COMMANDS = [
     aggregate,
     make_table,
     make_figure,
+    check,
 ]
 
 

@@ -1,0 +1,302 @@
+"""The paper's claims, checked one by one against a run.
+
+A claim is a small function of a :class:`Run` (the episode table, the analysis config,
+the paper's values) that returns an :class:`Outcome`: ``pass``, ``fail``, or ``skip`` with
+the reason (``not in this run`` when the run lacks the experiment, as a smoke run does).
+Claims are registered by name in :data:`CLAIMS` with the :func:`claim` decorator; to add
+one, write a function and decorate it. Each names the quoted statement of the paper it
+tests (``statements`` in ``paper_values.yaml``).
+
+All statistics are over finished episodes only (unfinished ones are excluded and counted
+in the tables); a comparison with NF is paired by start location.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from darepro.analysis.curves import distance_grid, method_curves, peak_mean_frontier
+from darepro.analysis.episodes import ResultFileError, read_episodes
+from darepro.analysis.experiments import (
+    AnalysisConfig,
+    Method,
+    in_config,
+    select,
+    table2_conditions,
+)
+from darepro.analysis.paper import PaperValues
+from darepro.analysis.series import c_p_series, lambda_series, nf_reference
+from darepro.analysis.stats import summarise
+from darepro.analysis.table_text import markdown
+from darepro.analysis.tables import paired
+
+Status = Literal["pass", "fail", "skip"]
+NOT_IN_RUN = "not in this run"
+
+
+@dataclass(frozen=True)
+class Run:
+    """What a claim looks at: episodes (restricted to the config's starts), config, paper."""
+
+    frame: pd.DataFrame
+    cfg: AnalysisConfig
+    paper: PaperValues
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """The verdict of one claim, and the numbers behind it."""
+
+    status: Status
+    detail: str
+
+
+Check = Callable[[Run], Outcome]
+"""A claim's check: a function of a run that returns its verdict."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A registered claim: its name, what it checks, the paper statement, the check."""
+
+    name: str
+    description: str
+    statement: str
+    check: Check
+
+
+CLAIMS: dict[str, Claim] = {}
+"""Every registered claim, by name, in registration order."""
+
+
+def claim(name: str, description: str, statement: str) -> Callable[[Check], Check]:
+    """Register a claim check under ``name`` (a decorator)."""
+
+    def register(fn: Check) -> Check:
+        CLAIMS[name] = Claim(name, description, statement, fn)
+        return fn
+
+    return register
+
+
+def skip(reason: str = NOT_IN_RUN) -> Outcome:
+    """Return a skipped outcome with its reason."""
+    return Outcome("skip", reason)
+
+
+def verdict(ok: bool, detail: str) -> Outcome:
+    """``pass`` when ``ok``, else ``fail``, with ``detail``."""
+    return Outcome("pass" if ok else "fail", detail)
+
+
+def _vs_nf(run: Run, method: Method, sign: float) -> Outcome:
+    envs = run.cfg.table1_envs
+    if envs is None:
+        return skip(f"{NOT_IN_RUN} (no table1 in the config)")
+    parts, ok, seen = [], True, 0
+    for env in envs:
+        c = paired(run.frame, run.cfg, method, env, "same")
+        if c is None or c.n == 0:
+            parts.append(f"{env}: no paired episodes")
+            continue
+        seen += 1
+        ok &= sign * c.mean > 0
+        parts.append(f"{env}: Δ = {c.mean:+.1f} m (n = {c.n})")
+    return verdict(ok, "; ".join(parts)) if seen else skip(f"{NOT_IN_RUN} ({'; '.join(parts)})")
+
+
+@claim(
+    "da_shorter_than_nf",
+    "DA's d_T is below NF's in every Table I environment (mean per-start Δ < 0)",
+    "da_shorter_than_nf",
+)
+def da_shorter_than_nf(run: Run) -> Outcome:
+    """Check that distance advantage is shorter than nearest frontier everywhere."""
+    return _vs_nf(run, Method("da", c_p=math.inf), -1.0)
+
+
+@claim(
+    "ig_longer_than_nf",
+    "IG's d_T is above NF's in every Table I environment (mean per-start Δ > 0)",
+    "ig_longer_than_nf",
+)
+def ig_longer_than_nf(run: Run) -> Outcome:
+    """Check that information gain is longer than nearest frontier everywhere."""
+    return _vs_nf(run, run.cfg.ig(math.inf), 1.0)
+
+
+@claim(
+    "d_T_rises_with_lambda",
+    "for λ >= 0 (0 = NF), mean d_T rises with λ for both gain estimators "
+    "(Spearman correlation of mean d_T with λ > 0)",
+    "d_T_rises_with_lambda",
+)
+def d_T_rises_with_lambda(run: Run) -> Outcome:
+    """Check that a higher gain affinity gives longer paths."""
+    if run.cfg.fig1_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig1 in the config)")
+    series = lambda_series(run.frame, run.cfg)
+    parts, ok, seen = [], True, 0
+    for gain in ("naive", "true"):
+        s = series[(series["gain"] == gain) & (series["lambda_m"] >= 0) & (series["n"] > 0)]
+        if len(s) < 2:
+            parts.append(f"{gain}: fewer than 2 values of λ >= 0 with data")
+            continue
+        seen += 1
+        means = s["mean"].to_numpy()
+        rho = math.nan if np.all(means == means[0]) else _spearman(s["lambda_m"], means)
+        ok &= rho > 0
+        parts.append(
+            f"{gain}: ρ = {rho:+.2f} over λ = {', '.join(f'{v:g}' for v in s['lambda_m'])}"
+        )
+    return verdict(ok, "; ".join(parts)) if seen else skip(f"{NOT_IN_RUN} ({'; '.join(parts)})")
+
+
+def _spearman(x: pd.Series, y: np.ndarray) -> float:
+    return float(stats.spearmanr(x.to_numpy(), y).statistic)
+
+
+@claim(
+    "true_gain_worse_at_largest_lambda",
+    "at the largest λ, IG with true gain has a longer mean d_T than with naive gain",
+    "d_T_rises_with_lambda",
+)
+def true_gain_worse_at_largest_lambda(run: Run) -> Outcome:
+    """Check that the effect of λ is worse with more accurate gain estimates."""
+    if run.cfg.fig1_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig1 in the config)")
+    series = lambda_series(run.frame, run.cfg)
+    s = series[(series["lambda_m"] > 0) & (series["n"] > 0)]
+    both = [lam for lam in sorted(set(s["lambda_m"])) if (s["lambda_m"] == lam).sum() == 2]
+    if not both:
+        return skip(f"{NOT_IN_RUN} (no λ > 0 with both estimators)")
+    lam = both[-1]
+    naive = float(s[(s["lambda_m"] == lam) & (s["gain"] == "naive")]["mean"].iloc[0])
+    true = float(s[(s["lambda_m"] == lam) & (s["gain"] == "true")]["mean"].iloc[0])
+    return verdict(true > naive, f"λ = {lam:g}: true {true:.1f} m vs naive {naive:.1f} m")
+
+
+@claim(
+    "da_improves_with_c_p",
+    "DA's mean d_T at the largest c_p is below that at c_p = 0, and DA is below NF at every c_p",
+    "da_improves_with_c_p",
+)
+def da_improves_with_c_p(run: Run) -> Outcome:
+    """Check that predictions help DA, and that DA beats NF even without them."""
+    if run.cfg.fig5_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig5 in the config)")
+    series = c_p_series(run.frame, run.cfg, run.paper)
+    da = series[(series["planner"] == "da") & (series["n"] > 0)].sort_values("c_p")
+    nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
+    if da.empty or da["c_p"].iloc[0] != 0 or len(da) < 2 or nf.n == 0:
+        return skip(f"{NOT_IN_RUN} (needs DA at c_p = 0 and a larger c_p, and NF)")
+    first, last = da.iloc[0], da.iloc[-1]
+    above = [f"{c:g}" for c, m in zip(da["c_p"], da["mean"], strict=True) if not m < nf.mean]
+    detail = (
+        f"DA c_p = 0: {first['mean']:.1f} m, c_p = {last['c_p']:g}: {last['mean']:.1f} m; "
+        f"NF {nf.mean:.1f} m"
+        + (
+            f"; DA not below NF at c_p = {', '.join(above)}"
+            if above
+            else "; DA below NF at every c_p"
+        )
+    )
+    return verdict(last["mean"] < first["mean"] and not above, detail)
+
+
+@claim(
+    "clutter_lengthens_every_method",
+    "for NF, DA and IG, both cluttered rows of Table II have a longer mean d_T than the clean row",
+    "clutter_lengthens",
+)
+def clutter_lengthens_every_method(run: Run) -> Outcome:
+    """Check that clutter makes every method's path longer."""
+    env = run.cfg.table2_env
+    if env is None:
+        return skip(f"{NOT_IN_RUN} (no table2 in the config)")
+    parts, ok, seen = [], True, 0
+    for m in run.cfg.table1_methods():
+        means = [
+            summarise(select(run.frame, truth, tag, m), run.cfg.starts).mean
+            for _, _, truth, tag in table2_conditions(env)
+        ]
+        if not all(math.isfinite(v) for v in means):
+            parts.append(f"{m.planner.upper()}: a row has no finished episodes")
+            continue
+        seen += 1
+        ok &= means[1] > means[0] and means[2] > means[0]
+        parts.append(f"{m.planner.upper()}: " + " / ".join(f"{v:.1f}" for v in means) + " m")
+    if not seen:
+        return skip(f"{NOT_IN_RUN} ({'; '.join(parts)})")
+    return verdict(ok, "clean / cluttered, clean / cluttered, cluttered: " + "; ".join(parts))
+
+
+@claim(
+    "nf_frontier_exceeds_da",
+    "in Fig. 4, the peak of NF's mean frontier-size curve exceeds DA's",
+    "frontier_debt",
+)
+def nf_frontier_exceeds_da(run: Run) -> Outcome:
+    """Check that nearest frontier leaves more frontier behind than DA."""
+    if run.cfg.fig4_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig4 in the config)")
+    try:
+        runs = method_curves(run.frame, run.cfg)
+    except ResultFileError as exc:
+        return skip(f"result files not available ({exc})")
+    grid = distance_grid([c for _, curves, _ in runs for c in curves])
+    peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
+    if "nf" not in peaks or "da" not in peaks:
+        return skip(f"{NOT_IN_RUN} (no finished NF and DA episodes in {run.cfg.fig4_env})")
+    detail = ", ".join(f"{p.upper()} {v:.0f} cells" for p, v in peaks.items())
+    return verdict(peaks["nf"] > peaks["da"], f"peak of the mean curve: {detail}")
+
+
+def check_claims(run: Run, names: list[str] | None = None) -> list[tuple[Claim, Outcome]]:
+    """Run the registered claims (all, or those in ``names``) on ``run``, in order."""
+    chosen = [CLAIMS[n] for n in names] if names is not None else list(CLAIMS.values())
+    return [(c, c.check(run)) for c in chosen]
+
+
+def claims_markdown(results: list[tuple[Claim, Outcome]], paper: PaperValues) -> str:
+    """Return the claim table as Markdown: claim, what is checked, the paper's words, verdict."""
+    rows = []
+    for c, o in results:
+        st = paper.statement(c.statement)
+        rows.append(
+            [
+                f"`{c.name}`",
+                c.description,
+                f"“{st.quote}” (line {st.line})",
+                o.status.upper(),
+                o.detail,
+            ]
+        )
+    counts = {s: sum(o.status == s for _, o in results) for s in ("pass", "fail", "skip")}
+    head = (
+        f"**Claims.** {counts['pass']} passed, {counts['fail']} failed, {counts['skip']} skipped."
+    )
+    table = markdown(["Claim", "Checked", "Paper", "Verdict", "Numbers"], rows, text=5)
+    return head + "\n\n" + table + "\n"
+
+
+def claims_text(results: list[tuple[Claim, Outcome]]) -> str:
+    """Return the claim table as plain text for a terminal: one line per claim."""
+    width = max((len(c.name) for c, _ in results), default=10)
+    lines = [f"{'claim':<{width}}  verdict  numbers"]
+    lines += [f"{c.name:<{width}}  {o.status.upper():<7}  {o.detail}" for c, o in results]
+    return "\n".join(lines) + "\n"
+
+
+def load_run(results_dir: str | Path, cfg: AnalysisConfig, paper: PaperValues) -> Run:
+    """Return the run in ``results_dir``: its ``summary/episodes.csv`` under ``cfg``."""
+    frame = read_episodes(Path(results_dir) / "summary" / "episodes.csv")
+    return Run(in_config(frame, cfg), cfg, paper)

@@ -1,0 +1,66 @@
+"""``darepro check``: compare a run with the paper, claim by claim."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DEFAULT_CONFIG = Path("workflow/config.yaml")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``check`` subcommand."""
+    p = sub.add_parser(
+        "check",
+        help="check a run against the paper's claims (exit 1 if one fails)",
+        description="Evaluate every registered claim of the paper on RESULTS_DIR/summary/"
+        "episodes.csv (and, for Fig. 4, the result files it names), print a pass/fail "
+        "table and write it to RESULTS_DIR/check.md. A claim whose experiment is not in the "
+        "run is skipped. Exit status 1 if a claim fails (unless --exit-zero), 0 otherwise.",
+    )
+    p.add_argument("results", type=Path, metavar="RESULTS_DIR", help="results directory")
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=DEFAULT_CONFIG,
+        help=f"workflow config YAML (default {DEFAULT_CONFIG})",
+    )
+    p.add_argument(
+        "--claim", action="append", metavar="NAME", help="check only this claim (repeatable)"
+    )
+    p.add_argument(
+        "--exit-zero",
+        action="store_true",
+        help="exit 0 even if a claim fails (the verdict is still printed and in check.md)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check the claims."""
+    from darepro.analysis.claims import (
+        CLAIMS,
+        check_claims,
+        claims_markdown,
+        claims_text,
+        load_run,
+    )
+    from darepro.analysis.experiments import load_analysis_config
+    from darepro.analysis.paper import load_paper_values
+    from darepro.errors import UnknownNameError
+    from darepro.world.mapfile import write_text_atomic
+
+    for name in args.claim or ():
+        if name not in CLAIMS:
+            raise UnknownNameError("claim", name, CLAIMS)
+    paper = load_paper_values()
+    results = check_claims(
+        load_run(args.results, load_analysis_config(args.config), paper), args.claim
+    )
+    text = claims_text(results)
+    print(text, end="")
+    write_text_atomic(
+        args.results / "check.md", "# Claim check\n\n" + claims_markdown(results, paper)
+    )
+    failed = any(o.status == "fail" for _, o in results)
+    return 1 if failed and not args.exit_zero else 0

@@ -1,0 +1,137 @@
+import copy
+import math
+
+import pandas as pd
+import pytest
+
+from darepro.analysis.claims import CLAIMS, Outcome, Run, check_claims, claim
+from darepro.analysis.experiments import analysis_config
+from darepro.analysis.paper import load_paper_values
+from darepro.cli import main
+from test_analysis_synthetic import CONFIG, synthetic_docs, write_run
+
+INF = math.inf
+
+
+def _results(tmp_path, config=CONFIG, overrides=None):
+    root = write_run(tmp_path / "results", synthetic_docs(config, overrides), config)
+    assert (
+        main(["aggregate", str(root / "episodes"), "--out", str(root / "summary" / "episodes.csv")])
+        == 0
+    )
+    return root
+
+
+def _check(root, *extra):
+    return main(["check", str(root), "--config", str(root / "summary" / "config.yaml"), *extra])
+
+
+def test_every_claim_passes_on_data_that_agrees_with_the_paper(tmp_path, capsys):
+    root = _results(tmp_path)
+    assert _check(root) == 0
+    out = capsys.readouterr().out
+    for name in CLAIMS:
+        assert f"{name} " in out
+    assert "FAIL" not in out and "SKIP" not in out
+    md = (root / "check.md").read_text()
+    assert "7 passed, 0 failed, 0 skipped" in md and "(line 665)" in md
+
+
+def test_a_failing_claim_exits_non_zero(tmp_path, capsys):
+    # IG shorter than NF from every start of the cave
+    over = {("cave", "same", "ig", "naive", 4.0, INF, k): {"d_T": 1500.0} for k in range(3)}
+    root = _results(tmp_path, overrides=over)
+    assert _check(root) == 1
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("ig_longer_than_nf"))
+    assert "FAIL" in line and "cave: Δ = -510.0 m (n = 3)" in line
+    assert "ig_longer_than_nf" in (root / "check.md").read_text()
+    assert _check(root, "--exit-zero") == 0
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides"),
+    [
+        # DA from c_p = 0 no worse than at the largest c_p
+        (
+            "da_improves_with_c_p",
+            {("maze", "same", "da", "", math.nan, INF, k): {"d_T": 950.0} for k in range(3)},
+        ),
+        # true gain better than naive at the largest lambda
+        (
+            "true_gain_worse_at_largest_lambda",
+            {("maze", "same", "ig", "true", 4.0, math.nan, k): {"d_T": 1000.0} for k in range(3)},
+        ),
+        # d_T falling with lambda for naive gain
+        (
+            "d_T_rises_with_lambda",
+            {("maze", "same", "ig", "naive", 4.0, 0.0, k): {"d_T": 900.0} for k in range(3)},
+        ),
+        # clutter with clean predictions shortens DA
+        (
+            "clutter_lengthens_every_method",
+            {
+                ("maze_cluttered", "clean", "da", "", math.nan, INF, k): {"d_T": 800.0}
+                for k in range(3)
+            },
+        ),
+    ],
+)
+def test_each_claim_can_fail(tmp_path, name, overrides, capsys):
+    root = _results(tmp_path, overrides=overrides)
+    assert _check(root, "--claim", name) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+def test_claims_not_in_the_run_are_skipped_with_the_reason(tmp_path, capsys):
+    config = copy.deepcopy(CONFIG)
+    del config["table2"], config["fig4"]
+    config["fig1"]["lambdas"] = [0.0]
+    root = _results(tmp_path, config)
+    assert _check(root) == 0
+    out = capsys.readouterr().out
+    for name in (
+        "clutter_lengthens_every_method",
+        "nf_frontier_exceeds_da",
+        "d_T_rises_with_lambda",
+    ):
+        line = next(x for x in out.splitlines() if x.startswith(name))
+        assert "SKIP" in line and "not in this run" in line, line
+    assert "da_shorter_than_nf" in out and "PASS" in out
+
+
+def test_fig4_claim_is_skipped_when_result_files_are_gone(tmp_path, capsys):
+    root = _results(tmp_path)
+    for f in (root / "episodes").rglob("result.json"):
+        f.unlink()
+    assert _check(root, "--claim", "nf_frontier_exceeds_da") == 0
+    assert "result files not available" in capsys.readouterr().out
+
+
+def test_unknown_claim_name_is_an_error(tmp_path, capsys):
+    root = _results(tmp_path)
+    assert _check(root, "--claim", "da_shorter") == 2
+    assert (
+        "unknown claim 'da_shorter' (did you mean 'da_shorter_than_nf'?)" in capsys.readouterr().err
+    )
+
+
+def test_a_claim_is_one_decorated_function(tmp_path):
+    @claim("always", "always passes", "clutter_lengthens")
+    def always(run: Run) -> Outcome:
+        return Outcome("pass", f"{len(run.frame)} episodes")
+
+    try:
+        cfg = analysis_config(copy.deepcopy(CONFIG))
+        run = Run(pd.DataFrame({"x": [1, 2]}), cfg, load_paper_values())
+        [(c, o)] = check_claims(run, ["always"])
+        assert (c.name, o.status, o.detail) == ("always", "pass", "2 episodes")
+    finally:
+        del CLAIMS["always"]
+
+
+def test_every_claim_quotes_a_statement_of_the_paper():
+    paper = load_paper_values()
+    for c in CLAIMS.values():
+        st = paper.statement(c.statement)
+        assert len(st.quote) > 40 and st.line > 300
