@@ -23,6 +23,7 @@ from darepro.cli import (
     make_table,
     map_info,
     planners,
+    report,
     snapshot,
     view,
     write_config,
@@ -42,6 +43,7 @@ COMMANDS = [
     aggregate,
     make_table,
     make_figure,
+    report,
     check,
 ]
 
