@@ -1,5 +1,6 @@
 import copy
 import math
+import re
 
 import pandas as pd
 import pytest
@@ -35,6 +36,15 @@ def test_every_claim_passes_on_data_that_agrees_with_the_paper(tmp_path, capsys)
     assert "FAIL" not in out and "SKIP" not in out
     md = (root / "check.md").read_text()
     assert "7 passed, 0 failed, 0 skipped" in md and "(line 665)" in md
+
+
+def test_check_defaults_to_the_runs_own_config(tmp_path, capsys):
+    config = copy.deepcopy(CONFIG)
+    del config["table2"]
+    root = _results(tmp_path, config)
+    assert main(["check", str(root)]) == 0
+    assert re.search(r"clutter_lengthens_every_method +SKIP", capsys.readouterr().out)
+    assert f"config `{root / 'summary' / 'config.yaml'}`" in (root / "check.md").read_text()
 
 
 def test_a_failing_claim_exits_non_zero(tmp_path, capsys):

@@ -22,8 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--config",
         type=Path,
-        default=DEFAULT_CONFIG,
-        help=f"workflow config YAML (default {DEFAULT_CONFIG})",
+        help="workflow config YAML (default: RESULTS_DIR/summary/config.yaml, the run's own, "
+        f"when it exists, else {DEFAULT_CONFIG})",
     )
     p.add_argument(
         "--claim", action="append", metavar="NAME", help="check only this claim (repeatable)"
@@ -53,14 +53,15 @@ def run(args: argparse.Namespace) -> int:
     for name in args.claim or ():
         if name not in CLAIMS:
             raise UnknownNameError("claim", name, CLAIMS)
+    config = args.config
+    if config is None:
+        own = args.results / "summary" / "config.yaml"
+        config = own if own.is_file() else DEFAULT_CONFIG
     paper = load_paper_values()
-    results = check_claims(
-        load_run(args.results, load_analysis_config(args.config), paper), args.claim
-    )
+    results = check_claims(load_run(args.results, load_analysis_config(config), paper), args.claim)
     text = claims_text(results)
     print(text, end="")
-    write_text_atomic(
-        args.results / "check.md", "# Claim check\n\n" + claims_markdown(results, paper)
-    )
+    head = f"# Claim check\n\nRun `{args.results}`, config `{config}`.\n\n"
+    write_text_atomic(args.results / "check.md", head + claims_markdown(results, paper))
     failed = any(o.status == "fail" for _, o in results)
     return 1 if failed and not args.exit_zero else 0
