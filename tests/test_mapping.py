@@ -87,11 +87,11 @@ def test_known_cells_never_change():
         before = grid.copy()
         sc = scan(w.index, w.frame.center_of(cell), 1.0, SensorConfig())
         fp = footprint(sc, w.frame, grid)
-        n_free, n_occ = integrate(grid, fp)
+        new_free, new_occ = integrate(grid, fp)
         known = before != UNKNOWN
         assert np.array_equal(grid[known], before[known])
-        assert n_free == int(((before == UNKNOWN) & (grid == FREE)).sum())
-        assert n_occ == int(((before == UNKNOWN) & (grid == OCCUPIED)).sum())
+        assert np.array_equal(new_free, np.argwhere((before == UNKNOWN) & (grid == FREE)))
+        assert np.array_equal(new_occ, np.argwhere((before == UNKNOWN) & (grid == OCCUPIED)))
     # skipping known cells is only a saving: it certifies the same unknown cells
     sc = scan(w.index, w.frame.center_of(start), 1.0, SensorConfig())
     full = footprint(sc, w.frame)

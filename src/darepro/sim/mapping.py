@@ -186,7 +186,9 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
     return Footprint(patch, row0, col0)
 
 
-def integrate(grid: NDArray[np.uint8], fp: Footprint) -> tuple[int, int]:
+def integrate(
+    grid: NDArray[np.uint8], fp: Footprint
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Write a footprint into the robot's map, in place; only unknown cells change.
 
     Parameters
@@ -197,8 +199,8 @@ def integrate(grid: NDArray[np.uint8], fp: Footprint) -> tuple[int, int]:
 
     Returns
     -------
-    n_free, n_occupied : int
-        Numbers of cells that turned free and occupied.
+    new_free, new_occupied : ndarray of shape (K, 2), int64
+        Cells ``(row, col)`` that turned free and occupied.
 
     """
     h, w = grid.shape
@@ -206,7 +208,8 @@ def integrate(grid: NDArray[np.uint8], fp: Footprint) -> tuple[int, int]:
     r0, c0 = max(fp.row0, 0), max(fp.col0, 0)
     r1, c1 = min(fp.row0 + p.shape[0], h), min(fp.col0 + p.shape[1], w)
     if r0 >= r1 or c0 >= c1:
-        return 0, 0
+        empty = np.zeros((0, 2), dtype=np.int64)
+        return empty, empty.copy()
     sub = grid[r0:r1, c0:c1]
     ps = p[r0 - fp.row0 : r1 - fp.row0, c0 - fp.col0 : c1 - fp.col0]
     unknown = sub == UNKNOWN
@@ -214,7 +217,8 @@ def integrate(grid: NDArray[np.uint8], fp: Footprint) -> tuple[int, int]:
     new_occ = unknown & (ps == OCCUPIED)
     sub[new_free] = FREE
     sub[new_occ] = OCCUPIED
-    return int(new_free.sum()), int(new_occ.sum())
+    offset = np.array([r0, c0], dtype=np.int64)
+    return np.argwhere(new_free) + offset, np.argwhere(new_occ) + offset
 
 
 @numba.njit(cache=True)

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.grid import FREE, OCCUPIED, UNKNOWN
+from darepro.grid import FREE, UNKNOWN
 from darepro.sim.frontiers import frontier_mask, update_frontiers
-from darepro.sim.mapping import Footprint
+from darepro.sim.mapping import Footprint, integrate
 from darepro.sim.paths import clearance, update_penalty, wall_penalty
 
 
@@ -102,21 +102,8 @@ class RobotMap:
 
         """
         h, w = self.shape
-        p = fp.patch
-        r0, c0 = max(fp.row0, 0), max(fp.col0, 0)
-        r1, c1 = min(fp.row0 + p.shape[0], h), min(fp.col0 + p.shape[1], w)
-        sub = self.grid[r0:r1, c0:c1]
-        ps = p[r0 - fp.row0 : r1 - fp.row0, c0 - fp.col0 : c1 - fp.col0]
-        unknown = sub == UNKNOWN
-        new_free = unknown & (ps == FREE)
-        new_occ = unknown & (ps == OCCUPIED)
-        sub[new_free] = FREE
-        sub[new_occ] = OCCUPIED
-        self.free[r0:r1, c0:c1] |= new_free
-        fr, fc = np.nonzero(new_free)
-        orr, occ = np.nonzero(new_occ)
-        free_cells = np.stack([fr + r0, fc + c0], axis=1).astype(np.int64)
-        occ_cells = np.stack([orr + r0, occ + c0], axis=1).astype(np.int64)
+        free_cells, occ_cells = integrate(self.grid, fp)
+        self.free[free_cells[:, 0], free_cells[:, 1]] = True
 
         rr, rc = robot
         nr0, nr1 = max(rr - 1, 0), min(rr + 2, h)
@@ -126,35 +113,15 @@ class RobotMap:
         n_unobs = int(nb.sum())
         self.unobservable[nr0:nr1, nc0:nc1] |= nb
 
-        changed = np.concatenate([free_cells, occ_cells], axis=0)
-        boxes = []
-        if len(changed):
-            boxes.append(
-                (
-                    int(changed[:, 0].min()),
-                    int(changed[:, 0].max()) + 1,
-                    int(changed[:, 1].min()),
-                    int(changed[:, 1].max()) + 1,
-                )
-            )
+        boxes = [_bbox(np.concatenate([free_cells, occ_cells], axis=0))]
         if n_unobs:
             boxes.append((nr0, nr1, nc0, nc1))
-        if boxes:
-            box = (
-                min(b[0] for b in boxes),
-                max(b[1] for b in boxes),
-                min(b[2] for b in boxes),
-                max(b[3] for b in boxes),
-            )
+        box = _union(boxes)
+        if box is not None:
             self.n_frontier += update_frontiers(self.frontier, self.grid, self.unobservable, box)
-        if len(free_cells):
-            fb = (
-                int(free_cells[:, 0].min()),
-                int(free_cells[:, 0].max()) + 1,
-                int(free_cells[:, 1].min()),
-                int(free_cells[:, 1].max()) + 1,
-            )
-            update_penalty(self.penalty, self.grid, fb, self.clearance_cap)
+        free_box = _bbox(free_cells)
+        if free_box is not None:
+            update_penalty(self.penalty, self.grid, free_box, self.clearance_cap)
         return MapUpdate(free_cells, occ_cells, n_unobs)
 
     def _refresh(self, box: tuple[int, int, int, int], free_changed: bool) -> None:
@@ -173,3 +140,26 @@ class RobotMap:
         full = wall_penalty(clearance(self.grid, self.clearance_cap), self.clearance_cap)
         if not np.array_equal(full, self.penalty):
             raise RuntimeError("wall penalty out of step with the grid")
+
+
+def _bbox(cells: NDArray[np.int64]) -> tuple[int, int, int, int] | None:
+    """Half-open bounds ``(r0, r1, c0, c1)`` of cells ``(K, 2)``, None if there are none."""
+    if len(cells) == 0:
+        return None
+    lo, hi = cells.min(axis=0), cells.max(axis=0) + 1
+    return (int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
+
+
+def _union(
+    boxes: list[tuple[int, int, int, int] | None],
+) -> tuple[int, int, int, int] | None:
+    """Return the smallest box holding every given box (None entries are ignored)."""
+    real = [b for b in boxes if b is not None]
+    if not real:
+        return None
+    return (
+        min(b[0] for b in real),
+        max(b[1] for b in real),
+        min(b[2] for b in real),
+        max(b[3] for b in real),
+    )
