@@ -115,3 +115,25 @@ def test_branch_and_bound_equals_exhaustive_search_on_the_office():
         assert rec.decision.score == np.float64(scores[best] * w.frame.cell_size)
         checked += 1
     assert checked >= 10
+
+
+def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
+    """sum_s min(a + x_s, b + y_s) <= bound <= sum_s (b + y_s), for random data.
+
+    (The x branch is taken only in bins entirely on its side, so the bound never loses to
+    the y branch alone; against the x branch alone the caller keeps its earlier bound.)
+    """
+    from darepro.sim.planners.distance_advantage import _pair_bound
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        n = int(rng.integers(1, 500))
+        x = rng.uniform(0, 60, n)
+        y = np.abs(x + rng.normal(0, 10, n))
+        a = rng.uniform(0, 30, 20)
+        b = rng.uniform(0, 30, 20)
+        bound = _pair_bound(x, y, a, b)
+        exact = np.minimum(a[:, None] + x[None, :], b[:, None] + y[None, :]).sum(axis=1)
+        assert np.all(bound >= exact - 1e-9 * (1 + exact))
+        all_y = (b[:, None] + y).sum(axis=1)
+        assert np.all(bound <= all_y + 1e-9 * (1 + all_y))
