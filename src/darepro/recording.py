@@ -99,7 +99,7 @@ class RecordingConfig:
 
     enabled: bool = field(default=True, metadata=spec("write a recording at all"))
     grid_every: int = field(
-        default=8,
+        default=16,
         metadata=spec(
             "log the occupancy grid at every k-th step that changed the map (and at the "
             "first and last step)",
@@ -107,7 +107,15 @@ class RecordingConfig:
             le=1_000_000,
         ),
     )
-    ray_stride: int = field(default=4, metadata=spec("log every k-th lidar beam", ge=1, le=100_000))
+    ray_stride: int = field(default=8, metadata=spec("log every k-th lidar beam", ge=1, le=100_000))
+    prediction_every: int = field(
+        default=8,
+        metadata=spec(
+            "log the predicted cells of every k-th plan that has predictions (and the first)",
+            ge=1,
+            le=1_000_000,
+        ),
+    )
     flush_steps: int = field(
         default=2000,
         metadata=spec("steps buffered before they are sent to the recording", unit="steps", ge=1),
@@ -330,6 +338,7 @@ class EpisodeRecorder:
         self._last_cell: tuple[int, int] | None = None
         self._pending_grid = 0
         self._had_prediction = False
+        self._plans_with_prediction = 0
         shape = world.frame.shape
         self._grid_capacity = max(1, min(256, self._GRID_BUFFER_BYTES // (shape[0] * shape[1])))
         self._frames = self._new_frames()
@@ -475,14 +484,18 @@ class EpisodeRecorder:
     def _buffer_prediction(self, step: int, dmm: int, d: Decision) -> None:
         """Buffer the decision's predicted cells as a patch placed over its window.
 
-        A decision without predictions after one with them gets a 1 x 1 transparent patch,
-        so the old prediction does not stay on screen.
+        Only every ``prediction_every``-th plan with predictions is logged (the first
+        included). A decision without predictions after one with them gets a 1 x 1
+        transparent patch, so the old prediction does not stay on screen.
         """
         if d.prediction is None or d.window is None:
             if self._had_prediction:
                 self._buf.predictions.append((step, dmm, 0.0, 0.0, _NO_PATCH))
                 self._had_prediction = False
             return
+        self._plans_with_prediction += 1
+        if (self._plans_with_prediction - 1) % self.settings.prediction_every:
+            return  # thinned: the viewer shows the last logged prediction
         _, r1, c0, _ = d.window
         patch = _PREDICTION_CLASSES[d.prediction[::-1]]  # flipped like the grid
         h = self.world.frame.shape[0]
