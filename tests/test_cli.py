@@ -140,3 +140,52 @@ def test_bad_set_and_tag(room_map, tmp_path, capsys, args, match):
     assert main([*base, *args]) == 2
     assert match in capsys.readouterr().err
     assert not out.exists()
+
+
+def _comparable(doc):
+    """A result document without what legitimately differs between two runs (timings)."""
+    return {k: v for k, v in doc.items() if k not in ("timings_s", "curves")} | {
+        "curves": {k: v for k, v in doc["curves"].items() if "time" not in k}
+    }
+
+
+def test_several_starts_in_one_process_equal_separate_runs(room_map, tmp_path):
+    """``--start 0,2,3`` runs three episodes, each exactly as its own ``--start K`` would."""
+    common = ["episode", "--map", str(room_map), "--planner", "da", "--quiet"]
+    batch = tmp_path / "batch" / "s{start}"
+    args = ["--start", "0,2,3", "--out", str(batch), "--tag", "start={start}"]
+    assert main([*common, *args, "--record", str(batch / "recording.rrd")]) == 0
+    for k in (0, 2, 3):
+        alone = tmp_path / f"alone{k}"
+        assert main([*common, "--start", str(k), "--out", str(alone), "--tag", f"start={k}"]) == 0
+        got = json.loads((tmp_path / "batch" / f"s{k}" / "result.json").read_text())
+        want = json.loads((alone / "result.json").read_text())
+        assert got["start"]["index"] == k and got["tags"] == {"start": str(k)}
+        assert _comparable(got) == _comparable(want)
+        assert (tmp_path / "batch" / f"s{k}" / "recording.rrd").stat().st_size > 0
+    assert sorted(p.name for p in (tmp_path / "batch").iterdir()) == ["s0", "s2", "s3"]
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--start", "0,1", "--out", "{o}"], "--out: '{o}' must contain {start}"),
+        (
+            ["--start", "0,1", "--out", "{o}/s{start}", "--record", "{o}/r.rrd"],
+            "--record: '{o}/r.rrd' must contain {start}",
+        ),
+        (["--start", "0,99", "--out", "{o}/s{start}"], "--start: 99 is out of range"),
+        (["--start", "0,0", "--out", "{o}/s{start}"], "distinct non-negative start indices"),
+        (["--start", "0,x", "--out", "{o}/s{start}"], "comma-separated list"),
+    ],
+)
+def test_bad_start_lists_exit_nonzero_and_run_nothing(room_map, tmp_path, capsys, args, match):
+    out = tmp_path / "ep"
+    args = [a.replace("{o}", str(out)) for a in args]
+    try:
+        code = main(["episode", "--map", str(room_map), "--quiet", *args])
+    except SystemExit as exc:  # argparse rejects a malformed --start itself
+        code = exc.code
+    assert code == 2
+    assert match.replace("{o}", str(out)) in capsys.readouterr().err
+    assert not out.exists()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -42,11 +43,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--start",
-        type=int,
+        type=_parse_starts,
         default=None,
-        metavar="K",
+        metavar="K[,K...]",
         help="index of the start location (from NAME.starts.csv beside the map, else "
-        "farthest-point sampled); default 0",
+        "farthest-point sampled); default 0. Several, comma-separated, run one after "
+        "another in this process; then --out (and --map, --prediction-map, --record, --tag "
+        "values where they differ per start) contain {start}",
     )
     where.add_argument(
         "--start-at",
@@ -103,18 +106,28 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help=f"log every K-th lidar beam (default {RecordingConfig().ray_stride})",
     )
+    rec.add_argument(
+        "--record-prediction-every",
+        type=int,
+        metavar="K",
+        help="log the predicted cells of every K-th plan "
+        f"(default {RecordingConfig().prediction_every})",
+    )
     p.set_defaults(func=run)
 
 
 def recording_settings(args: argparse.Namespace) -> RecordingConfig | None:
     """Return the validated recording settings of ``--record*``, or None without ``--record``."""
-    extra = {"grid_every": args.record_grid_every, "ray_stride": args.record_ray_stride}
+    extra = {
+        "grid_every": args.record_grid_every,
+        "ray_stride": args.record_ray_stride,
+        "prediction_every": args.record_prediction_every,
+    }
     if args.record is None:
         given = [f"--record-{k.replace('_', '-')}" for k, v in extra.items() if v is not None]
         if given:
             raise ConfigError(f"{', '.join(given)}: only used with --record FILE.rrd")
         return None
-    check_record_path(args.record)
     for key, value in extra.items():
         try:
             recording_config({key: value})
@@ -122,6 +135,33 @@ def recording_settings(args: argparse.Namespace) -> RecordingConfig | None:
             flag = f"--record-{key.replace('_', '-')}"
             raise ConfigError(str(exc).replace(f"recording.{key}", flag)) from None
     return recording_config(extra)
+
+
+def _parse_starts(text: str) -> tuple[int, ...]:
+    """Parse ``--start K[,K...]``: distinct non-negative integers."""
+    try:
+        starts = tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a start index or a comma-separated list of them (0 or 0,1,2), got {text!r}"
+        ) from None
+    if any(k < 0 for k in starts) or len(set(starts)) != len(starts):
+        raise argparse.ArgumentTypeError(
+            f"expected distinct non-negative start indices, got {text!r}"
+        )
+    return starts
+
+
+START = "{start}"
+
+
+def for_start(template: str, k: int | None) -> str:
+    """Put start index ``k`` into ``template`` wherever it says ``{start}``.
+
+    >>> for_start("out/s{start}/recording.rrd", 3)
+    'out/s3/recording.rrd'
+    """
+    return template if k is None else template.replace(START, str(k))
 
 
 def _parse_xy(text: str) -> tuple[float, float]:
@@ -218,8 +258,78 @@ def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
     return from_mapping(EpisodeConfig, data, "config (--set)")
 
 
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One episode of a ``darepro episode`` call, with its paths filled in for its start."""
+
+    start: tuple[int, int]
+    index: int | None
+    map_path: Path
+    world: World
+    prediction_map: Path | None
+    prediction_world: World | None
+    out: Path
+    record: Path | None
+    tags: dict[str, str]
+
+
+def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJob]:
+    """Return the episodes that ``args`` asks for, every input read and checked up front.
+
+    With several ``--start`` values the paths are templates: ``--out`` (and ``--record``)
+    must contain ``{start}`` so that no two episodes write the same file, and ``{start}``
+    in ``--map``, ``--prediction-map`` and ``--tag`` values is replaced too. Nothing runs,
+    and nothing is written, until every start is valid and every map has been read.
+    """
+    starts: tuple[int | None, ...] = (None,) if args.start_at is not None else args.start or (0,)
+    several = len(starts) > 1
+    if several:
+        for flag, value in (("--out", args.out), ("--record", args.record)):
+            if value is not None and START not in str(value):
+                raise ConfigError(
+                    f"{flag}: {str(value)!r} must contain {START} when several starts are "
+                    f"given (--start {','.join(map(str, starts))}), so that each episode "
+                    "writes its own files"
+                )
+    tags = parse_pairs(args.tags, "--tag")
+    worlds: dict[tuple[str, str | None], World] = {}
+
+    def world_of(path: Path, like: World | None = None, like_path: str | None = None) -> World:
+        key = (str(path), like_path)
+        if key not in worlds:
+            worlds[key] = load_world(path, config, like=like)
+        return worlds[key]
+
+    jobs = []
+    for k in starts:
+        map_path = Path(for_start(str(args.map), k))
+        world = world_of(map_path)
+        cell, index = resolve_start(world, map_path, k, args.start_at)
+        pred_path = pred_world = None
+        if args.prediction_map is not None:
+            pred_path = Path(for_start(str(args.prediction_map), k))
+            pred_world = world_of(pred_path, world, str(map_path))
+        record = None
+        if args.record is not None:
+            record = check_record_path(for_start(str(args.record), k))
+        jobs.append(
+            EpisodeJob(
+                start=cell,
+                index=index,
+                map_path=map_path,
+                world=world,
+                prediction_map=pred_path,
+                prediction_world=pred_world,
+                out=Path(for_start(str(args.out), k)),
+                record=record,
+                tags={key: for_start(value, k) for key, value in tags.items()},
+            )
+        )
+    return jobs
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the episode (and record it with ``--record``)."""
+    """Run the episode, or the episodes of several starts (and record them with ``--record``)."""
     if args.planner is not None:
         get_planner(args.planner)  # an unknown name fails here, listing the valid ones
     record = recording_settings(args)
@@ -231,29 +341,38 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.sets:
         config = apply_sets(config, args.sets)
-    tags = parse_pairs(args.tags, "--tag")
-    world = load_world(args.map, config)
-    start, k = resolve_start(world, args.map, args.start, args.start_at)
-    prediction_world = None
-    if args.prediction_map is not None:
-        prediction_world = load_world(args.prediction_map, config, like=world)
-    episode = Episode(world, start, config, prediction_world)
-    progress = Progress(world, disable=args.quiet)
-    pred = str(args.prediction_map) if args.prediction_map is not None else None
-    if record is not None:
-        record_episode(args.record, episode, record, [progress], k, pred)
+    for job in plan_jobs(args, config):
+        run_job(job, config, record, args.quiet, args.start_at)
+    return 0
+
+
+def run_job(
+    job: EpisodeJob,
+    config: EpisodeConfig,
+    record: RecordingConfig | None,
+    quiet: bool,
+    start_at: str | None = None,
+) -> None:
+    """Run one planned episode, write its ``result.json`` (and recording) and report it."""
+    episode = Episode(job.world, job.start, config, job.prediction_world)
+    progress = Progress(job.world, disable=quiet)
+    pred = str(job.prediction_map) if job.prediction_map is not None else None
+    if job.record is not None:
+        record_episode(job.record, episode, record, [progress], job.index, pred)
     else:
         for rec in episode.run():
             progress(rec)
     assert episode.result is not None
     res = episode.result
     write_result(
-        args.out / "result.json",
-        result_document(res, world, start, config, k, prediction_map=pred, tags=tags),
+        job.out / "result.json",
+        result_document(
+            res, job.world, job.start, config, job.index, prediction_map=pred, tags=job.tags
+        ),
     )
     print(
-        f"{config.planner.name} on {args.map} from "
-        f"{f'start {k}' if k is not None else f'{args.start_at}'}: "
-        f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}"
+        f"{config.planner.name} on {job.map_path} from "
+        f"{f'start {job.index}' if job.index is not None else f'{start_at}'}: "
+        f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}",
+        flush=True,
     )
-    return 0
