@@ -12,11 +12,28 @@ def _run(args, cwd):
     return subprocess.run([*SNAKEMAKE, *args], cwd=cwd, capture_output=True, text=True)
 
 
+def _episode_jobs(out):
+    """{rule name: job count} of the episode rules in a ``--quiet rules`` dry-run table."""
+    jobs = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 2 and parts[0].startswith("episodes_") and parts[1].isdigit():
+            jobs[parts[0]] = int(parts[1])
+    return jobs
+
+
 def test_dry_run_of_the_full_reproduction(tmp_path):
+    """390 episodes, 5 per job: 39 (truth, prediction, planner, variant) x 2 chunks."""
     proc = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
     assert proc.returncode == 0, proc.stderr
-    out = proc.stdout + proc.stderr
-    assert "episode" in out and "390" in out.split("episode", 1)[1][:40]
+    assert _episode_jobs(proc.stdout + proc.stderr) == {"episodes_0-4": 39, "episodes_5-9": 39}
+
+
+def test_one_episode_per_job_when_asked(tmp_path):
+    args = ["-n", "--cores", "2", "--quiet", "rules", "--config", "episodes_per_job=1"]
+    proc = _run(args, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert _episode_jobs(proc.stdout + proc.stderr) == {f"episodes_{k}": 39 for k in range(10)}
 
 
 def test_lint_passes(tmp_path):

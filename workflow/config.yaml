@@ -7,13 +7,14 @@ maps:                       # environments: name -> wall-segment CSV (starts fil
   cave: maps/cave.csv
   maze: maps/maze.csv
 starts: 10                  # start locations 0 .. starts-1 of each map (paper: 10)
+episodes_per_job: 5         # episodes run one after another in one job (README: per-job cost)
 seed: 0                     # episode seed (first lidar ray angle), the same for every episode
 
 lambda_default: 4.0         # IG gain affinity of Table I, Fig. 4, Fig. 5, Table II (README)
 
 record:                     # one Rerun recording per episode
   enabled: true
-  grid_every: 8             # log every 8th occupancy-grid change
+  grid_every: 16            # log every 16th occupancy-grid change
 
 table1:                     # Table I and Fig. 4: {NF, DA, IG} x envs, c_p = inf
   envs: [office, cave, maze]

@@ -44,38 +44,61 @@ def every_result():
     return result_files(all_episodes(config))
 
 
-# Inputs and arguments of one episode, from its path (see darepro.experiments).
+def start_chunks():
+    """The start locations in chunks of ``episodes_per_job`` (one job each)."""
+    starts = list(range(config["starts"]))
+    size = config["episodes_per_job"]
+    return [starts[i : i + size] for i in range(0, len(starts), size)]
 
 
-def _key(wc):
-    return parse_key(wc.truth, wc.prediction, wc.planner, wc.variant, wc.start)
+# Inputs and arguments of the episodes of one job, from their path (darepro.experiments):
+# the job's starts share truth, prediction, planner and variant; paths that differ per start
+# are passed to darepro episode as templates with {start}.
 
 
-def _truth_map(wc):
+def _key(wc, start=0):
+    """The (checked, canonical) episode key of the job's wildcards, for one start."""
+    return parse_key(wc.truth, wc.prediction, wc.planner, wc.variant, start)
+
+
+def _truth_map(wc, start):
     k = _key(wc)
     if k.truth.endswith(CLUTTERED):
-        return f"{RESULTS}/maps/{k.truth}/truth_s{k.start}.csv"
+        return f"{RESULTS}/maps/{k.truth}/truth_s{start}.csv"
     return map_file(k.truth)
 
 
-def _prediction_map(wc):
+def _prediction_map(wc, start):
     k = _key(wc)
     if k.prediction == "clean":
-        return [map_file(k.env)]
+        return map_file(k.env)
     if k.prediction == "cluttered":
-        return [f"{RESULTS}/maps/{k.env}{CLUTTERED}/prediction_s{k.start}.csv"]
-    return []
+        return f"{RESULTS}/maps/{k.env}{CLUTTERED}/prediction_s{start}.csv"
+    return None
 
 
-def _episode_args(wc, input, output):
-    k = _key(wc)
-    args = [f"--planner {k.planner}", f"--start {k.start}", f"--seed {config['seed']}"]
+def _truth_maps(wc, chunk):
+    return sorted({_truth_map(wc, k) for k in chunk})
+
+
+def _prediction_maps(wc, chunk):
+    return sorted({p for k in chunk if (p := _prediction_map(wc, k)) is not None})
+
+
+def _episode_args(wc, chunk):
+    k = _key(wc, chunk[0])
+    template = "{start}"
+    episode_dir = f"{RESULTS}/episodes/{wc.truth}/{wc.prediction}/{wc.planner}/{wc.variant}"
+    args = [f"--map {_truth_map(wc, template)}", f"--planner {k.planner}"]
+    args += [f"--start {','.join(map(str, chunk))}", f"--seed {config['seed']}"]
     args += [f"--set {key}={value}" for key, value in k.settings().items()]
-    if input.prediction:
-        args.append(f"--prediction-map {input.prediction[0]}")
-    args += [f"--tag truth={k.truth}", f"--tag prediction={k.prediction}", f"--tag start={k.start}"]
+    prediction = _prediction_map(wc, template)
+    if prediction is not None:
+        args.append(f"--prediction-map {prediction}")
+    args += [f"--tag truth={k.truth}", f"--tag prediction={k.prediction}"]
+    args.append(f"--tag start={template}")
     if config["record"]["enabled"]:
-        args.append(f"--record {output.recording}")
+        args.append(f"--record {episode_dir}/s{template}/recording.rrd")
         args.append(f"--record-grid-every {config['record']['grid_every']}")
-    args.append(f"--out {Path(output.result).parent}")
+    args.append(f"--out {episode_dir}/s{template}")
     return " ".join(args)

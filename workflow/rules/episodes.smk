@@ -1,24 +1,44 @@
-"""One job per canonical episode: darepro episode, with its recording."""
+"""Episodes: darepro episode with its recording, ``episodes_per_job`` starts per job.
 
-EPISODE = "episodes/{truth}/{prediction}/{planner}/{variant}/s{start}"
+One rule per chunk of start locations (``episodes_0-4`` for starts 0 to 4, ...), so each
+job runs the chunk's starts of one (truth, prediction, planner, variant) in one process,
+one after another: the per-job cost of Snakemake and of starting Python is paid once per
+chunk, not once per episode (README, "Reproduce the paper").
+"""
+
+EPISODES = "episodes/{truth}/{prediction}/{planner}/{variant}"
 
 
-rule episode:
-    conda:
-        "../envs/darepro.yaml"
-    input:
-        truth=_truth_map,
-        prediction=_prediction_map,
-    output:
-        result=f"{RESULTS}/{EPISODE}/result.json",
-        recording=f"{RESULTS}/{EPISODE}/recording.rrd" if config["record"]["enabled"] else [],
-    log:
-        f"{RESULTS}/logs/{EPISODE}.log",
-    params:
-        darepro=DAREPRO,
-        args=_episode_args,
-    resources:
-        mem_mb=2000,
-        runtime=90,
-    shell:
-        "{params.darepro} episode --map {input.truth} {params.args} --quiet > {log} 2>&1"
+def _chunk_rule(chunk):
+    starts = ",".join(map(str, chunk))
+    name = f"episodes_{chunk[0]}-{chunk[-1]}" if len(chunk) > 1 else f"episodes_{chunk[0]}"
+
+    rule:
+        name:
+            name
+        conda:
+            "../envs/darepro.yaml"
+        input:
+            truth=lambda wc: _truth_maps(wc, chunk),
+            prediction=lambda wc: _prediction_maps(wc, chunk),
+        output:
+            result=[f"{RESULTS}/{EPISODES}/s{k}/result.json" for k in chunk],
+            recording=(
+                [f"{RESULTS}/{EPISODES}/s{k}/recording.rrd" for k in chunk]
+                if config["record"]["enabled"]
+                else []
+            ),
+        log:
+            f"{RESULTS}/logs/{EPISODES}/s{chunk[0]}-{chunk[-1]}.log",
+        params:
+            darepro=DAREPRO,
+            args=lambda wc: _episode_args(wc, chunk),
+        resources:
+            mem_mb=2000,
+            runtime=lambda wc: 30 * len(chunk),
+        shell:
+            "{params.darepro} episode {params.args} --quiet > {log} 2>&1"
+
+
+for _chunk in start_chunks():
+    _chunk_rule(_chunk)

@@ -19,6 +19,11 @@ properties:
     type: integer
     minimum: 1
     maximum: 10
+  episodes_per_job:
+    type: integer
+    minimum: 1
+    maximum: 10
+    description: start locations whose episodes one job runs, one after another
   seed:
     type: integer
     minimum: 0
@@ -91,4 +96,4 @@ properties:
       bootstrap_samples: {type: integer, minimum: 100}
       bootstrap_seed: {type: integer, minimum: 0}
     required: [bootstrap_samples, bootstrap_seed]
-required: [maps, starts, seed, lambda_default, record, table1, fig4, fig1, fig5, table2, fig2, stats]
+required: [maps, starts, episodes_per_job, seed, lambda_default, record, table1, fig4, fig1, fig5, table2, fig2, stats]
