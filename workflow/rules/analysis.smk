@@ -67,6 +67,26 @@ rule table:
         " --config {input.config} --out-prefix {params.prefix} > {log} 2>&1"
 
 
+rule comparisons:
+    conda:
+        "../envs/darepro.yaml"
+    input:
+        episodes=f"{RESULTS}/summary/episodes.csv",
+        config=f"{RESULTS}/summary/config.yaml",
+    output:
+        csv=report(f"{RESULTS}/tables/comparisons.csv", category="Tables"),
+        md=f"{RESULTS}/tables/comparisons.md",
+        tex=f"{RESULTS}/tables/comparisons.tex",
+    log:
+        f"{RESULTS}/logs/tables/comparisons.log",
+    params:
+        darepro=DAREPRO,
+        prefix=lambda wc, output: output.csv.removesuffix(".csv"),
+    shell:
+        "{params.darepro} make-table comparisons --episodes {input.episodes}"
+        " --config {input.config} --out-prefix {params.prefix} > {log} 2>&1"
+
+
 FIGURES = {"fig1": "fig1_lambda", "fig4": "fig4_coverage", "fig5": "fig5_cp"}
 
 for _fig, _name in FIGURES.items():
@@ -146,6 +166,7 @@ rule fig3:
 ARTIFACTS = [
     f"{RESULTS}/tables/table1.md",
     f"{RESULTS}/tables/table2.md",
+    f"{RESULTS}/tables/comparisons.md",
     *[f"{RESULTS}/figures/{name}.png" for name in FIGURES.values()],
     f"{RESULTS}/figures/fig2_da_snapshot.png",
     f"{RESULTS}/figures/fig3_maps.png",
