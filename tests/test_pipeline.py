@@ -22,23 +22,13 @@ from pathlib import Path
 
 import pytest
 
+from darepro.analysis.episodes import EPISODE_COLUMNS
+
 ROOT = Path(__file__).resolve().parents[1]
 EXPECTED = ROOT / "tests" / "expected" / "smoke_episodes.csv"
-COMPARED = [
-    "truth",
-    "prediction",
-    "planner",
-    "gain",
-    "lambda_m",
-    "c_p",
-    "start",
-    "d_T_m",
-    "steps",
-    "plans",
-    "termination",
-    "known_interior_fraction",
-    "fallbacks",
-]
+# Every column of the episode table but the result path (it names the working directory)
+# and "finished" (it follows from the termination).
+COMPARED = [c for c in EPISODE_COLUMNS if c not in ("result", "finished")]
 # Claims of the paper that the smoke problem (maze, 2 starts) shows. Not among them:
 # da_improves_with_c_p (in the maze DA at c_p = 0 and 5 is longer than NF on these 2 starts).
 SMOKE_CLAIMS = [
