@@ -10,7 +10,7 @@ Results path scheme (under config["results"], default results/):
     episodes/{truth}/{prediction}/{planner}/{variant}/s{k}/result.json, recording.rrd
     logs/...                                             one log per job
     summary/{experiment}.csv, summary/episodes.csv      episode tables (aggregate)
-    tables/table1.{csv,md,tex}, table2.*, comparisons.csv
+    tables/table1.{csv,md,tex}, table2.*, comparisons.*, episodes.csv (one row per episode)
     figures/fig1_lambda, fig2_da_snapshot, fig3_maps, fig4_coverage, fig5_cp (.png, .pdf)
     REPORT.md, check.md
 
@@ -36,7 +36,13 @@ include: "workflow/rules/episodes.smk"
 include: "workflow/rules/analysis.smk"
 
 
+# Besides the report, the target names every episode and the Fig. 2 state: results/ holds
+# committed copies of the tables, figures and report, and Snakemake would take those as up
+# to date in a fresh clone. Naming the (git-ignored) episodes makes a fresh clone run them,
+# and everything computed from them is then redone.
 rule all:
     input:
         f"{RESULTS}/REPORT.md",
         f"{RESULTS}/check.md",
+        every_result(),
+        f"{RESULTS}/fig2/state.npz",

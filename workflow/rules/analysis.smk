@@ -87,6 +87,20 @@ rule comparisons:
         " --config {input.config} --out-prefix {params.prefix} > {log} 2>&1"
 
 
+rule episode_table:
+    conda:
+        "../envs/darepro.yaml"
+    input:
+        f"{RESULTS}/summary/episodes.csv",
+    output:
+        f"{RESULTS}/tables/episodes.csv",
+    log:
+        f"{RESULTS}/logs/tables/episodes.log",
+    shell:
+        # The published copy of the episode table (results/summary/ is not committed).
+        "cp {input} {output} > {log} 2>&1"
+
+
 FIGURES = {"fig1": "fig1_lambda", "fig4": "fig4_coverage", "fig5": "fig5_cp"}
 
 for _fig, _name in FIGURES.items():
@@ -167,6 +181,7 @@ ARTIFACTS = [
     f"{RESULTS}/tables/table1.md",
     f"{RESULTS}/tables/table2.md",
     f"{RESULTS}/tables/comparisons.md",
+    f"{RESULTS}/tables/episodes.csv",
     *[f"{RESULTS}/figures/{name}.png" for name in FIGURES.values()],
     f"{RESULTS}/figures/fig2_da_snapshot.png",
     f"{RESULTS}/figures/fig3_maps.png",
