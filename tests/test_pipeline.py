@@ -119,6 +119,7 @@ def test_smoke_outputs_exist(smoke_run) -> None:
     for name in ["fig1_lambda", "fig2_da_snapshot", "fig3_maps", "fig4_coverage", "fig5_cp"]:
         for ext in ("png", "pdf"):
             assert (res / "figures" / f"{name}.{ext}").stat().st_size > 1000
+    assert rows(res / "tables" / "episodes.csv") == rows(res / "summary" / "episodes.csv")
     report = (res / "REPORT.md").read_text()
     assert "Table I" in report and "fig5_cp.png" in report
     recordings = list((res / "episodes").rglob("recording.rrd"))

@@ -1,5 +1,6 @@
 """The Snakemake workflow: it parses, lints, dry-runs locally and through SLURM."""
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -55,3 +56,23 @@ def test_a_bad_config_is_rejected_when_the_workflow_loads(tmp_path):
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0
     assert "0 is less than the minimum of 1" in out and "'starts'" in out
+
+
+def test_committed_results_do_not_stop_a_fresh_clone_from_running(tmp_path):
+    """With what git tracks under results/ in place, as in a fresh clone, every episode runs.
+
+    Snakemake would otherwise take the committed tables and figures as up to date.
+    """
+    tracked = subprocess.run(
+        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert "results/REPORT.md" in tracked
+    for name in tracked:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / name, tmp_path / name)
+    proc = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout + proc.stderr
+    assert _episode_jobs(out) == {"episodes_0-4": 39, "episodes_5-9": 39}
+    for rule in ["aggregate_all", "table", "figure_fig5", "fig2", "report_md", "check"]:
+        assert any(line.split()[:1] == [rule] for line in out.splitlines()), rule
