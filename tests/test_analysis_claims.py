@@ -145,3 +145,11 @@ def test_every_claim_quotes_a_statement_of_the_paper():
     for c in CLAIMS.values():
         st = paper.statement(c.statement)
         assert len(st.quote) > 40 and st.line > 300
+
+
+def test_check_on_a_directory_without_a_run_says_what_is_missing(tmp_path, capsys):
+    (tmp_path / "results" / "tables").mkdir(parents=True)  # as in a fresh clone
+    assert main(["check", str(tmp_path / "results")]) == 2
+    err = capsys.readouterr().err
+    assert "no summary/episodes.csv" in err and "snakemake --cores 2" in err
+    assert not (tmp_path / "results" / "check.md").exists()
