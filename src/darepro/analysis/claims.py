@@ -24,7 +24,7 @@ import pandas as pd
 from scipy import stats
 
 from darepro.analysis.curves import distance_grid, method_curves, peak_mean_frontier
-from darepro.analysis.episodes import ResultFileError, read_episodes
+from darepro.analysis.episodes import ResultFileError, run_episodes
 from darepro.analysis.experiments import (
     AnalysisConfig,
     Method,
@@ -298,5 +298,4 @@ def claims_text(results: list[tuple[Claim, Outcome]]) -> str:
 
 def load_run(results_dir: str | Path, cfg: AnalysisConfig, paper: PaperValues) -> Run:
     """Return the run in ``results_dir``: its ``summary/episodes.csv`` under ``cfg``."""
-    frame = read_episodes(Path(results_dir) / "summary" / "episodes.csv")
-    return Run(in_config(frame, cfg), cfg, paper)
+    return Run(in_config(run_episodes(results_dir), cfg), cfg, paper)

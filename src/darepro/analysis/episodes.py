@@ -198,6 +198,25 @@ def write_episodes(path: str | Path, frame: pd.DataFrame) -> None:
     write_text_atomic(path, episodes_csv(frame))
 
 
+def run_episodes(results_dir: str | Path) -> pd.DataFrame:
+    """Read the episode table of a run's results directory, ``RESULTS/summary/episodes.csv``.
+
+    Raises
+    ------
+    ResultFileError
+        When the directory holds no run (``summary/`` is not committed, so a fresh clone's
+        ``results/`` has none), or as :func:`read_episodes`.
+
+    """
+    path = Path(results_dir) / "summary" / "episodes.csv"
+    if not path.is_file():
+        raise ResultFileError(
+            f"{results_dir}: no summary/episodes.csv; expected the results directory of a "
+            "finished run (summary/ is not committed: run 'snakemake --cores 2' first)"
+        )
+    return read_episodes(path)
+
+
 def read_episodes(path: str | Path) -> pd.DataFrame:
     """Read an episode table written by :func:`write_episodes`.
 

@@ -25,15 +25,7 @@ from darepro.analysis.stats import Summary, summarise
 
 
 def _summary(s: Summary) -> dict[str, object]:
-    return {
-        "n": s.n,
-        "found": s.found,
-        "unfinished": s.unfinished,
-        "expected": s.expected,
-        "mean": s.mean,
-        "std": s.std,
-        "note": s.flag,
-    }
+    return {**s.columns(), "note": s.flag}
 
 
 def lambda_series(frame: pd.DataFrame, cfg: AnalysisConfig) -> pd.DataFrame:

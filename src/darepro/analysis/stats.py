@@ -215,6 +215,21 @@ class Summary:
     mean: float
     std: float
 
+    def columns(self, mean: str = "mean", std: str = "std") -> dict[str, int | float]:
+        """Return the counts, then mean and std under the given column names (a table row).
+
+        >>> Summary(8, 9, 1, 10, 1.0, 0.1).columns("d_T_mean_m", "d_T_std_m")
+        {'n': 8, 'found': 9, 'unfinished': 1, 'expected': 10, 'd_T_mean_m': 1.0, 'd_T_std_m': 0.1}
+        """
+        return {
+            "n": self.n,
+            "found": self.found,
+            "unfinished": self.unfinished,
+            "expected": self.expected,
+            mean: self.mean,
+            std: self.std,
+        }
+
     @property
     def flag(self) -> str:
         """What a reader must know about this cell; ``""`` when it is complete.

@@ -68,14 +68,7 @@ def _paper(v: MeanStd | None) -> tuple[float, float]:
 
 
 def _cell(s: Summary) -> dict[str, Any]:
-    return {
-        "n": s.n,
-        "found": s.found,
-        "unfinished": s.unfinished,
-        "expected": s.expected,
-        "d_T_mean_m": s.mean,
-        "d_T_std_m": s.std,
-    }
+    return s.columns("d_T_mean_m", "d_T_std_m")
 
 
 def _delta(c: Paired | None) -> dict[str, Any]:

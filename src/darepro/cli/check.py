@@ -45,7 +45,6 @@ def run(args: argparse.Namespace) -> int:
         claims_text,
         load_run,
     )
-    from darepro.analysis.episodes import ResultFileError
     from darepro.analysis.experiments import load_analysis_config
     from darepro.analysis.paper import load_paper_values
     from darepro.errors import UnknownNameError
@@ -54,11 +53,6 @@ def run(args: argparse.Namespace) -> int:
     for name in args.claim or ():
         if name not in CLAIMS:
             raise UnknownNameError("claim", name, CLAIMS)
-    if not (args.results / "summary" / "episodes.csv").is_file():
-        raise ResultFileError(
-            f"{args.results}: no summary/episodes.csv; expected the results directory of a "
-            "finished run (summary/ is not committed: run 'snakemake --cores 2' first)"
-        )
     config = args.config
     if config is None:
         own = args.results / "summary" / "config.yaml"

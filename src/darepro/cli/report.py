@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the report."""
     from darepro.analysis.claims import load_run
-    from darepro.analysis.episodes import read_episodes
+    from darepro.analysis.episodes import run_episodes
     from darepro.analysis.experiments import load_analysis_config
     from darepro.analysis.paper import load_paper_values
     from darepro.analysis.report import build_report
@@ -33,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = load_analysis_config(args.config)
     run_ = load_run(args.results, cfg, load_paper_values())
-    everything = read_episodes(args.results / "summary" / "episodes.csv")
+    everything = run_episodes(args.results)
     write_text_atomic(args.out, build_report(args.results, run_, everything, args.out))
     print(args.out)
     return 0
