@@ -44,6 +44,10 @@ def every_result():
     return result_files(all_episodes(config))
 
 
+# Episode directories, under RESULTS (darepro.experiments.EpisodeKey.directory without s{k}).
+EPISODES = "episodes/{truth}/{prediction}/{planner}/{variant}"
+
+
 def start_chunks():
     """The start locations in chunks of ``episodes_per_job`` (one job each)."""
     starts = list(range(config["starts"]))
@@ -88,7 +92,8 @@ def _prediction_maps(wc, chunk):
 def _episode_args(wc, chunk):
     k = _key(wc, chunk[0])
     template = "{start}"
-    episode_dir = f"{RESULTS}/episodes/{wc.truth}/{wc.prediction}/{wc.planner}/{wc.variant}"
+    parts = dict(truth=wc.truth, prediction=wc.prediction, planner=wc.planner, variant=wc.variant)
+    episode_dir = f"{RESULTS}/{EPISODES.format(**parts)}"
     args = [f"--map {_truth_map(wc, template)}", f"--planner {k.planner}"]
     args += [f"--start {','.join(map(str, chunk))}", f"--seed {config['seed']}"]
     args += [f"--set {key}={value}" for key, value in k.settings().items()]

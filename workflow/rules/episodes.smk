@@ -6,9 +6,6 @@ one after another: the per-job cost of Snakemake and of starting Python is paid 
 chunk, not once per episode (README, "Reproduce the paper").
 """
 
-EPISODES = "episodes/{truth}/{prediction}/{planner}/{variant}"
-
-
 def _chunk_rule(chunk):
     starts = ",".join(map(str, chunk))
     name = f"episodes_{chunk[0]}-{chunk[-1]}" if len(chunk) > 1 else f"episodes_{chunk[0]}"
