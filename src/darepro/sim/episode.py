@@ -243,7 +243,7 @@ class Episode:
             yield StepRecord(
                 step=steps,
                 cell=cell,
-                xy=frame.center_of(cell),
+                xy=sc.origin_xy,  # the scan is taken from this cell's centre
                 distance_m=distance,
                 coverage_m2=cov_curve[-1],
                 frontier_cells=fr_curve[-1],
