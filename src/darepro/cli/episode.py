@@ -11,6 +11,7 @@ from pathlib import Path
 import yaml
 from tqdm import tqdm
 
+from darepro.cli.map_options import add_map_options, raster_options
 from darepro.config import EpisodeConfig, from_mapping, load_episode_config, to_mapping
 from darepro.errors import ConfigError
 from darepro.recording import (
@@ -35,7 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Run one episode of a planner on a map; write OUT/result.json.",
     )
     p.add_argument(
-        "--map", required=True, type=Path, help="wall-segment CSV file (x0,y0,x1,y1 per line)"
+        "--map",
+        required=True,
+        type=Path,
+        help="map: wall-segment CSV (x0,y0,x1,y1 per line), map_server .yaml, or .pgm/.png",
     )
     p.add_argument(
         "--planner", help="planner name (see 'darepro planners'); default: the config's, else nf"
@@ -113,6 +117,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="log the predicted cells of every K-th plan "
         f"(default {RecordingConfig().prediction_every})",
     )
+    add_map_options(p)
     p.set_defaults(func=run)
 
 
@@ -297,7 +302,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
     def world_of(path: Path, like: World | None = None, like_path: str | None = None) -> World:
         key = (str(path), like_path)
         if key not in worlds:
-            worlds[key] = load_world(path, config, like=like)
+            worlds[key] = load_world(path, config, like=like, raster=raster_options(args))
         return worlds[key]
 
     jobs = []

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from darepro.cli.map_options import add_map_options, raster_options
 from darepro.config import EpisodeConfig
 from darepro.world import load_world
 from darepro.world.mapinfo import map_info
@@ -19,7 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="print a map's bounding box, interior area, loops and dead ends",
         description="Describe a wall-segment map file (see darepro.world.mapinfo).",
     )
-    p.add_argument("map", metavar="FILE", type=Path, help="wall-segment CSV file")
+    p.add_argument(
+        "map", metavar="FILE", type=Path, help="map file: segment CSV, map_server .yaml, .pgm/.png"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--picture",
@@ -27,12 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="PNG",
         help="also draw the map and its start locations to this file",
     )
+    add_map_options(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
-    world = load_world(args.map, EpisodeConfig())
+    world = load_world(args.map, EpisodeConfig(), raster=raster_options(args))
     info = map_info(world)
     if args.json:
         print(json.dumps(info.to_mapping(), indent=2))

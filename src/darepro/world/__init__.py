@@ -5,15 +5,25 @@ from __future__ import annotations
 from pathlib import Path
 
 from darepro.config import EpisodeConfig
-from darepro.world.mapfile import WallMap, read_segments
+from darepro.world.mapfile import WallMap
+from darepro.world.maps import load_map
+from darepro.world.raster import RasterOptions
 from darepro.world.truth import World, build_world
 
-__all__ = ["WallMap", "World", "build_world", "load_world"]
+__all__ = ["WallMap", "World", "build_world", "load_map", "load_world"]
 
 
-def load_world(path: str | Path, config: EpisodeConfig, like: World | None = None) -> World:
-    """Read a map file and rasterise it for ``config`` (on ``like``'s frame if given)."""
-    walls = read_segments(path)
+def load_world(
+    path: str | Path,
+    config: EpisodeConfig,
+    like: World | None = None,
+    raster: RasterOptions | None = None,
+) -> World:
+    """Read a map file of any format (:func:`load_map`) and rasterise it for ``config``.
+
+    On ``like``'s frame if given; ``raster`` says how an image map becomes walls.
+    """
+    walls = load_map(path, raster)
     return build_world(
         walls,
         config.grid,

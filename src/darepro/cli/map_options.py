@@ -1,0 +1,88 @@
+"""Command-line options shared by the commands that read a map of any format.
+
+Not a subcommand: :func:`add_map_options` adds the options that say how an occupancy
+image (map_server YAML, PGM, PNG) becomes walls, :func:`raster_options` reads them back.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from darepro.errors import ConfigError
+from darepro.world.raster import MIN_OBSTACLE_M2, RasterOptions
+
+
+def add_map_options(p: argparse.ArgumentParser) -> None:
+    """Add the image-map options to a subcommand.
+
+    ``--resolution``, ``--origin``, ``--unknown``, ``--min-obstacle``, ``--close-gaps`` and
+    ``--interior-at``.
+    """
+    g = p.add_argument_group(
+        "image maps", "for a map_server .yaml or a bare .pgm/.png map (see README, Floor plans)"
+    )
+    g.add_argument(
+        "--resolution", type=float, metavar="M", help="metres per pixel of a bare .pgm/.png"
+    )
+    g.add_argument(
+        "--origin",
+        metavar="X,Y[,YAW]",
+        help="pose of a bare image's lower-left pixel (metres, radians; default 0,0,0); "
+        "write --origin=X,Y when X is negative",
+    )
+    g.add_argument(
+        "--unknown",
+        choices=("wall", "free"),
+        default="wall",
+        help="unknown pixels are walls (default) or free",
+    )
+    g.add_argument(
+        "--min-obstacle",
+        type=float,
+        default=MIN_OBSTACLE_M2,
+        metavar="M2",
+        help="remove solid specks smaller than this, m² (default %(default)s; 0 keeps all)",
+    )
+    g.add_argument(
+        "--close-gaps",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="close gaps in the walls up to this width, metres (default 0: refuse a leaky "
+        "map, naming its gaps)",
+    )
+    g.add_argument(
+        "--interior-at",
+        metavar="X,Y",
+        help="a point inside the interior, metres (default: the largest enclosed free region)",
+    )
+
+
+def _floats(text: str | None, flag: str, n: tuple[int, ...]) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) not in n:
+        raise ConfigError(
+            f"{flag}: {text!r}; expected {' or '.join(str(k) for k in n)} comma-separated numbers"
+        )
+    return values
+
+
+def raster_options(args: argparse.Namespace) -> RasterOptions:
+    """Return the :class:`RasterOptions` given on the command line."""
+    origin = _floats(args.origin, "--origin", (2, 3))
+    at = _floats(args.interior_at, "--interior-at", (2,))
+    return RasterOptions(
+        resolution_m=args.resolution,
+        origin=(origin[0], origin[1], origin[2] if len(origin) == 3 else 0.0)
+        if origin is not None
+        else None,
+        unknown=args.unknown,
+        min_obstacle_m2=args.min_obstacle,
+        close_gaps_m=args.close_gaps,
+        interior_at=(at[0], at[1]) if at is not None else None,
+    )

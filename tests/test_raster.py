@@ -1,0 +1,353 @@
+"""Occupancy-image maps: map_server semantics, raster to walls, bad files (issue 12)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+import yaml
+from scipy import ndimage
+
+from darepro.cli import main
+from darepro.config import EpisodeConfig
+from darepro.errors import MapFileError
+from darepro.sim.lidar import scan
+from darepro.world import load_map, load_world
+from darepro.world.mapfile import read_segments
+from darepro.world.maps import import_raster
+from darepro.world.raster import RasterOptions, occupancy_values, read_raster, write_map_server
+
+RES = 0.05
+BLACK, UNKNOWN_GREY, WHITE = 0, 205, 254
+
+
+def floor_plan(h: int = 400, w: int = 600, t: int = 2) -> np.ndarray:
+    """A drawn floor plan: unknown margin, outer walls, a dividing wall with a door, a pillar."""
+    img = np.full((h, w), UNKNOWN_GREY, np.uint8)
+    img[20 : h - 20, 20 : w - 20] = BLACK
+    img[20 + t : h - 20 - t, 20 + t : w - 20 - t] = WHITE
+    mid = w // 2
+    img[20 : h - 20, mid : mid + t] = BLACK
+    img[h // 2 - 10 : h // 2 + 10, mid : mid + t] = WHITE  # a 1 m door
+    img[100:140, 100:140] = BLACK  # a 2 x 2 m pillar
+    return img
+
+
+def drawn_free_m2(img: np.ndarray) -> float:
+    return float((img == WHITE).sum()) * RES * RES
+
+
+def occupancy_reference(
+    pixel: tuple[float, ...], mode: str, negate: bool, occ_t: float, free_t: float
+) -> int:
+    """map_server's color_to_occupancy for one pixel of 8-bit channels (RGB or RGBA)."""
+    channels = list(pixel[:3])
+    alpha = pixel[3] if len(pixel) == 4 else 255
+    if mode == "trinary" and len(pixel) == 4:
+        channels.append(alpha)
+    shade = sum(channels) / len(channels) / 255.0
+    occ = shade if negate else 1.0 - shade
+    if mode == "trinary":
+        return 100 if occ_t < occ else 0 if occ < free_t else -1
+    if mode == "scale":
+        if alpha != 255:
+            return -1
+        if occ_t < occ:
+            return 100
+        if occ < free_t:
+            return 0
+        return int(np.rint((occ - free_t) / (occ_t - free_t) * 100.0))
+    pct = round(shade * 255)
+    return pct if 0 <= pct <= 100 else -1
+
+
+@pytest.mark.parametrize("mode", ["trinary", "scale", "raw"])
+@pytest.mark.parametrize("negate", [0, 1])
+def test_values_follow_map_server_pixel_by_pixel(tmp_path: Path, mode: str, negate: int) -> None:
+    rng = np.random.default_rng(7)
+    rgba = rng.integers(0, 256, size=(6, 40, 4), dtype=np.uint8)
+    rgba[:3, :, 3] = 255  # half opaque, half with random alpha
+    rgba[0, :5, :3] = [[205, 205, 205], [0, 0, 0], [254, 254, 254], [100, 100, 100], [50, 50, 50]]
+    write_map_server(
+        tmp_path / "m.yaml",
+        rgba,
+        RES,
+        negate=negate,
+        mode=mode,
+        image_name="m.png",
+        occupied_thresh=0.65,
+        free_thresh=0.196,
+    )
+    values = read_raster(tmp_path / "m.yaml").values
+    expected = [
+        [
+            occupancy_reference(tuple(int(v) for v in rgba[r, c]), mode, bool(negate), 0.65, 0.196)
+            for c in range(rgba.shape[1])
+        ]
+        for r in range(rgba.shape[0])
+    ]
+    assert values.tolist() == expected
+    if mode == "trinary" and not negate:
+        # map_server averages an opaque alpha (255) in: grey 205 in an RGBA image is free.
+        assert values[0, :3].tolist() == [0, 100, 0]
+
+
+def test_trinary_grey_205_is_unknown_and_scale_between_thresholds() -> None:
+    grey = np.array([[205, 0, 254, 128]]) / 255.0
+    assert occupancy_values(grey).tolist() == [[-1, 100, 0, -1]]
+    scale = occupancy_values(grey, mode="scale").tolist()[0]
+    # in scale mode 205 lies between the thresholds and rounds to 0, which is free
+    assert scale[:3] == [0, 100, 0] and 0 < scale[3] < 100
+
+
+def test_pixel_centre_and_walls_in_map_server_coordinates(tmp_path: Path) -> None:
+    img = floor_plan()
+    ox, oy = -3.2, 1.7
+    write_map_server(tmp_path / "m.yaml", img, RES, (ox, oy, 0.0))
+    raster = read_raster(tmp_path / "m.yaml")
+    h = img.shape[0]
+    # map_server: cell (mx, my) with my = H - 1 - row has its centre at origin + (m + 0.5) res.
+    for row, col in [(0, 0), (h - 1, 0), (37, 411), (h - 1, img.shape[1] - 1)]:
+        mx, my = col, h - 1 - row
+        assert raster.pixel_center_m(row, col) == pytest.approx(
+            (ox + (mx + 0.5) * RES, oy + (my + 0.5) * RES), abs=1e-12
+        )
+        assert raster.pixel_of(*raster.pixel_center_m(row, col)) == (row, col)
+    walls = import_raster(tmp_path / "m.yaml").walls
+    # The interior is the white block rows 22..377, cols 22..577: its outer boundary is the
+    # bounding box of the walls, at exact pixel edges.
+    x0, y0, x1, y1 = walls.bbox
+    assert (x0, x1) == pytest.approx((ox + 22 * RES, ox + 578 * RES), abs=1e-9)
+    assert (y0, y1) == pytest.approx((oy + (h - 378) * RES, oy + (h - 22) * RES), abs=1e-9)
+
+
+def test_yaw_rotates_about_the_origin(tmp_path: Path) -> None:
+    img = floor_plan()
+    write_map_server(tmp_path / "a.yaml", img, RES, (1.0, 2.0, 0.0))
+    write_map_server(tmp_path / "b.yaml", img, RES, (1.0, 2.0, math.pi / 2))
+    a, b = load_map(tmp_path / "a.yaml"), load_map(tmp_path / "b.yaml")
+    # (x, y) -> origin + R(90°) (x - ox, y - oy)
+    ax, ay = a.segments[:, 0] - 1.0, a.segments[:, 1] - 2.0
+    np.testing.assert_allclose(b.segments[:, 0], 1.0 - ay, atol=1e-9)
+    np.testing.assert_allclose(b.segments[:, 1], 2.0 + ax, atol=1e-9)
+
+
+def test_interior_area_matches_the_drawing_and_negate_inverts(tmp_path: Path) -> None:
+    img = floor_plan()
+    write_map_server(tmp_path / "m.yaml", img, RES)
+    write_map_server(tmp_path / "n.yaml", 255 - img, RES, negate=1)
+    imp = import_raster(tmp_path / "m.yaml")
+    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
+    np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").segments, imp.walls.segments)
+    # The pillar is an island: outline plus hatch lines, so no free 0.25 m cell is inside it.
+    assert imp.n_hatch == 10
+    world = load_world(tmp_path / "m.yaml", EpisodeConfig())
+    px, py = imp.raster.pixel_center_m(120, 120)
+    assert not world.interior[tuple(world.frame.cell_of((px, py)))]
+
+
+def test_lidar_hits_the_pixel_boundary_exactly(tmp_path: Path) -> None:
+    img = np.full((100, 120), BLACK, np.uint8)
+    img[10:90, 10:110] = WHITE  # free block: x in [0.5, 5.5], y in [0.5, 4.5] m
+    write_map_server(tmp_path / "m.yaml", img, RES)
+    world = load_world(tmp_path / "m.yaml", EpisodeConfig())
+    cfg = EpisodeConfig().sensor
+    s = scan(world.index, np.array([2.0, 2.0]), 0.0, cfg)
+    assert s.hit.all()
+    ends = s.hit_xy
+    on_wall = (
+        np.isclose(ends[:, 0], 0.5)
+        | np.isclose(ends[:, 0], 5.5)
+        | np.isclose(ends[:, 1], 0.5)
+        | np.isclose(ends[:, 1], 4.5)
+    )
+    assert on_wall.all()
+
+
+def test_unknown_closes_the_map_unless_told_free(tmp_path: Path) -> None:
+    img = np.full((200, 300), UNKNOWN_GREY, np.uint8)
+    img[30:170, 30:270] = WHITE  # no black walls at all: only unknown around
+    write_map_server(tmp_path / "u.yaml", img, RES)
+    assert import_raster(tmp_path / "u.yaml").interior_area_m2 == pytest.approx(drawn_free_m2(img))
+    with pytest.raises(MapFileError, match=r"u\.yaml: the interior is not enclosed"):
+        import_raster(tmp_path / "u.yaml", RasterOptions(unknown="free"))
+
+
+def test_specks_below_the_documented_size_are_removed(tmp_path: Path) -> None:
+    img = floor_plan()
+    clean = drawn_free_m2(img)
+    rng = np.random.default_rng(3)
+    free_r, free_c = np.nonzero(img == WHITE)
+    pick = rng.choice(len(free_r), size=60, replace=False)
+    img[free_r[pick], free_c[pick]] = BLACK  # single-pixel specks (0.0025 m² < 0.01 m²)
+    write_map_server(tmp_path / "s.yaml", img, RES)
+    imp = import_raster(tmp_path / "s.yaml")
+    blobs = ndimage.label(img == BLACK, structure=np.ones((3, 3), bool))[1]
+    assert imp.specks_removed == blobs - 2  # every blob but the walls and the pillar
+    assert imp.interior_area_m2 == pytest.approx(clean, rel=0.02)
+    kept = import_raster(tmp_path / "s.yaml", RasterOptions(min_obstacle_m2=0.0))
+    assert kept.specks_removed == 0 and len(kept.walls) > len(imp.walls) + 4 * 50
+
+
+def leaky_plan() -> tuple[np.ndarray, tuple[int, int]]:
+    img = np.full((200, 300), WHITE, np.uint8)  # free all around, to the image's edge
+    img[20:180, 20:280] = BLACK
+    img[22:178, 22:278] = WHITE
+    img[90, 20:22] = WHITE  # a one-pixel gap in the 2-pixel-thick left wall
+    return img, (90, 20)
+
+
+def test_leaky_map_is_refused_naming_the_gap(tmp_path: Path) -> None:
+    img, (r, c) = leaky_plan()
+    write_map_server(tmp_path / "leak.yaml", img, RES)
+    with pytest.raises(MapFileError) as err:
+        import_raster(tmp_path / "leak.yaml")
+    msg = str(err.value)
+    x, y = read_raster(tmp_path / "leak.yaml").pixel_center_m(r, c + 1)
+    assert msg.startswith(str(tmp_path / "leak.yaml"))
+    assert "1 gap(s)" in msg and f"x={x:.2f}, y={y:.2f} m" in msg and "--close-gaps 0.05" in msg
+
+
+def test_leaky_map_is_closed_when_asked(tmp_path: Path) -> None:
+    img, _ = leaky_plan()
+    write_map_server(tmp_path / "leak.yaml", img, RES)
+    imp = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.05))
+    assert len(imp.gaps_closed) == 1 and imp.gaps_closed[0].width_m == pytest.approx(0.05)
+    inside = float((img[22:178, 22:278] == WHITE).sum()) * RES * RES
+    assert imp.interior_area_m2 == pytest.approx(inside, rel=0.02)
+    world = load_world(
+        tmp_path / "leak.yaml", EpisodeConfig(), raster=RasterOptions(close_gaps_m=0.05)
+    )
+    assert world.interior.sum() > 0 and not world.interior[0].any()
+    with pytest.raises(MapFileError, match=r"--close-gaps 0\.05"):
+        import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.02))
+
+
+def test_large_map_interior_within_two_percent(tmp_path: Path) -> None:
+    """A 1100 x 1300 pixel map (55 x 65 m): the import and the 0.25 m world."""
+    h, w = 1100, 1300
+    img = np.full((h, w), UNKNOWN_GREY, np.uint8)
+    img[10 : h - 10, 10 : w - 10] = BLACK
+    img[12 : h - 12, 12 : w - 12] = WHITE
+    for c in (650,):  # two halls side by side, joined by a door
+        img[12 : h - 12, c : c + 3] = BLACK
+        img[500:540, c : c + 3] = WHITE
+    write_map_server(tmp_path / "big.yaml", img, RES)
+    imp = import_raster(tmp_path / "big.yaml")
+    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
+    world = load_world(tmp_path / "big.yaml", EpisodeConfig())
+    assert world.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=0.02)
+
+
+def test_bare_image_needs_resolution_and_takes_origin(tmp_path: Path) -> None:
+    img = floor_plan()
+    iio.imwrite(tmp_path / "plan.png", img)
+    with pytest.raises(MapFileError, match=r"plan\.png: an image map needs its resolution"):
+        load_map(tmp_path / "plan.png")
+    write_map_server(tmp_path / "plan.yaml", img, RES, (5.0, -2.0, 0.0), image_name="plan.png")
+    bare = load_map(tmp_path / "plan.png", RasterOptions(resolution_m=RES, origin=(5.0, -2.0, 0.0)))
+    np.testing.assert_array_equal(bare.segments, load_map(tmp_path / "plan.yaml").segments)
+
+
+def write_yaml(path: Path, **changes: object) -> Path:
+    iio.imwrite(path.parent / "img.pgm", floor_plan())
+    doc: dict[str, object] = {
+        "image": "img.pgm",
+        "resolution": RES,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
+    for k, v in changes.items():
+        if v is None:
+            doc.pop(k)
+        else:
+            doc[k] = v
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"image": "nowhere.pgm"}, r"image .*nowhere\.pgm: image file not found"),
+        (
+            {"ocupied_thresh": 0.6},
+            r"unknown key 'ocupied_thresh' \(did you mean 'occupied_thresh'\?\)",
+        ),
+        ({"origin": None}, r"missing key\(s\) origin"),
+        (
+            {"free_thresh": 0.7},
+            r"thresholds out of order: free_thresh 0.7 must be below occupied_thresh 0.65",
+        ),
+        ({"occupied_thresh": 1.5}, r"occupied_thresh: 1.5; expected a number from 0 to 1"),
+        ({"resolution": -1}, r"resolution: -1; expected a positive number"),
+        ({"origin": [0, 0]}, r"origin: \[0, 0\]; expected \[x, y, yaw\]"),
+        ({"mode": "trinery"}, r"mode: 'trinery' \(did you mean 'trinary'\?\)"),
+        ({"negate": 2}, r"negate: 2; expected 0 or 1"),
+    ],
+)
+def test_bad_yaml_names_the_file(tmp_path: Path, changes: dict[str, object], message: str) -> None:
+    p = write_yaml(tmp_path / "bad.yaml", **changes)
+    with pytest.raises(MapFileError, match=message) as err:
+        load_map(p)
+    assert str(err.value).startswith(str(p))
+
+
+def test_unreadable_files_name_the_file(tmp_path: Path) -> None:
+    p = write_yaml(tmp_path / "m.yaml")
+    (tmp_path / "img.pgm").write_bytes(b"P5\n this is not an image")
+    with pytest.raises(MapFileError, match=r"m\.yaml: image .*img\.pgm: cannot read the image"):
+        load_map(p)
+    (tmp_path / "syntax.yaml").write_text("image: [unclosed\n")
+    with pytest.raises(MapFileError, match=r"syntax\.yaml:\d+: not valid YAML"):
+        load_map(tmp_path / "syntax.yaml")
+    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
+    with pytest.raises(MapFileError, match=r"list\.yaml: expected a map_server YAML mapping"):
+        load_map(tmp_path / "list.yaml")
+    with pytest.raises(MapFileError, match=r"missing\.yaml: no such map file"):
+        load_map(tmp_path / "missing.yaml")
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG garbage")
+    with pytest.raises(MapFileError, match=r"broken\.png: cannot read the image"):
+        load_map(tmp_path / "broken.png", RasterOptions(resolution_m=0.05))
+
+
+def test_cli_import_map_info_and_show_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    write_map_server(tmp_path / "plan.yaml", floor_plan(), RES, (-1.0, -1.0, 0.0))
+    (tmp_path / "plan.starts.csv").write_text("x_m,y_m\n3.0,8.0\n20.0,8.0\n")
+    assert (
+        main(["import-map", str(tmp_path / "plan.yaml"), "--out", str(tmp_path / "out.csv")]) == 0
+    )
+    out = capsys.readouterr().out
+    assert "segments" in out and "0 gaps closed" in out
+    np.testing.assert_array_equal(
+        read_segments(tmp_path / "out.csv").segments, load_map(tmp_path / "plan.yaml").segments
+    )
+    assert (tmp_path / "out.starts.csv").read_text() == (tmp_path / "plan.starts.csv").read_text()
+    assert main(["map-info", str(tmp_path / "plan.yaml"), "--json"]) == 0
+    info = yaml.safe_load(capsys.readouterr().out)
+    csv_info = (main(["map-info", str(tmp_path / "out.csv"), "--json"]), capsys.readouterr().out)
+    assert info["interior_area_m2"] == yaml.safe_load(csv_info[1])["interior_area_m2"]
+    assert main(["show-map", str(tmp_path / "plan.yaml"), "--out", str(tmp_path / "p.png")]) == 0
+    assert iio.imread(tmp_path / "p.png").shape[0] > 100
+
+
+def test_cli_bad_map_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    p = write_yaml(tmp_path / "bad.yaml", free_thresh=0.9)
+    out = tmp_path / "o.csv"
+    assert main(["import-map", str(p), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"darepro: error: {p}: thresholds out of order")
+    assert not out.exists()
+    iio.imwrite(tmp_path / "plan.pgm", floor_plan())
+    assert (
+        main(["episode", "--map", str(tmp_path / "plan.pgm"), "--out", str(tmp_path / "ep")]) == 2
+    )
+    assert "needs its resolution" in capsys.readouterr().err
+    assert not (tmp_path / "ep").exists()
