@@ -3,6 +3,9 @@ description: darepro workflow configuration (workflow/config.yaml)
 type: object
 additionalProperties: false
 properties:
+  user_experiment:
+    type: object
+    description: a user's own experiment, validated by user.schema.yaml (rules/user.smk)
   results:
     type: string
     default: results

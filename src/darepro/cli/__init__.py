@@ -16,6 +16,7 @@ from darepro.cli import (
     aggregate,
     check,
     episode,
+    export_map,
     fig_maps,
     import_map,
     make_clutter,
@@ -27,6 +28,7 @@ from darepro.cli import (
     report,
     show_map,
     snapshot,
+    user_report,
     view,
     write_config,
 )
@@ -38,6 +40,7 @@ COMMANDS = [
     make_map,
     map_info,
     import_map,
+    export_map,
     show_map,
     make_clutter,
     fig_maps,
@@ -49,6 +52,7 @@ COMMANDS = [
     make_figure,
     report,
     check,
+    user_report,
 ]
 
 

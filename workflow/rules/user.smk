@@ -1,0 +1,153 @@
+"""A user's own experiment (README, "Your own experiment"), apart from the paper's.
+
+Active only when the config has a ``user_experiment`` section (``--configfile my.yaml``),
+validated against schemas/user.schema.yaml. Target: ``user_all``. Under
+RESULTS/user/NAME/: maps/MAP.csv (the imported map), episodes/MAP/LABEL/sK/result.json,
+config.yaml (the effective config), and table.csv, table.md, curves_MAP.png, REPORT.md.
+"""
+
+if "user_experiment" in config:
+    validate(config["user_experiment"], "../schemas/user.schema.yaml")
+
+    from darepro.errors import DareproError
+    from darepro.sim.planners import get_planner
+
+    UX = config["user_experiment"]
+    UDIR = f"{RESULTS}/user/{UX['name']}"
+    USTARTS = list(range(UX["starts"]))
+    for _label, _p in UX["planners"].items():
+        try:
+            get_planner(_p["name"])
+        except DareproError as _exc:
+            raise ValueError(f"user_experiment.planners.{_label}: {_exc}") from None
+    if UX.get("baseline", next(iter(UX["planners"]))) not in UX["planners"]:
+        raise ValueError(
+            f"user_experiment.baseline: {UX['baseline']!r} is not one of the planner labels "
+            f"{', '.join(UX['planners'])}"
+        )
+
+    def _scalar(v):
+        return v if isinstance(v, str) else json.dumps(v)
+
+    def _user_import_args(wc):
+        m = UX["maps"][wc.umap]
+        args = []
+        if "resolution" in m:
+            args.append(f"--resolution {m['resolution']}")
+        if "origin" in m:
+            args.append("--origin=" + ",".join(str(v) for v in m["origin"]))
+        if "unknown" in m:
+            args.append(f"--unknown {m['unknown']}")
+        if "min_obstacle_m2" in m:
+            args.append(f"--min-obstacle {m['min_obstacle_m2']}")
+        if "close_gaps_m" in m:
+            args.append(f"--close-gaps {m['close_gaps_m']}")
+        if "interior_at" in m:
+            args.append("--interior-at=" + ",".join(str(v) for v in m["interior_at"]))
+        return " ".join(args)
+
+    def _user_episode_args(wc):
+        p = UX["planners"][wc.label]
+        sets = {f"planner.params.{k}": v for k, v in (p.get("params") or {}).items()}
+        sets.update(UX.get("settings") or {})
+        args = [f"--planner {p['name']}", f"--start {','.join(map(str, USTARTS))}"]
+        args.append(f"--seed {UX.get('seed', 0)}")
+        args += [shlex.quote(f"--set={k}={_scalar(v)}") for k, v in sets.items()]
+        args += [f"--tag truth={wc.umap}", f"--tag label={wc.label}", "--tag start={start}"]
+        args.append(f"--out {UDIR}/episodes/{wc.umap}/{wc.label}/s{{start}}")
+        return " ".join(args)
+
+    def _user_results():
+        return [
+            f"{UDIR}/episodes/{m}/{label}/s{k}/result.json"
+            for m in UX["maps"]
+            for label in UX["planners"]
+            for k in USTARTS
+        ]
+
+    rule user_import_map:
+        conda:
+            "../envs/darepro.yaml"
+        input:
+            lambda wc: str(Path(UX["maps"][wc.umap]["path"])),
+        output:
+            f"{UDIR}/maps/{{umap}}.csv",
+        log:
+            f"{UDIR}/logs/maps/{{umap}}.log",
+        wildcard_constraints:
+            umap="|".join(UX["maps"]),
+        params:
+            darepro=DAREPRO,
+            args=_user_import_args,
+            csv=lambda wc: Path(UX["maps"][wc.umap]["path"]).suffix.lower() == ".csv",
+        run:
+            if params.csv:  # a segment map is used as it is, with its starts file
+                import shutil
+                from darepro.world.starts import starts_path_for
+
+                shutil.copyfile(input[0], output[0])
+                if starts_path_for(input[0]).exists():
+                    shutil.copyfile(starts_path_for(input[0]), starts_path_for(output[0]))
+            else:
+                shell(
+                    "{params.darepro} import-map {input} --out {output} {params.args} > {log} 2>&1"
+                )
+
+    rule user_episodes:
+        conda:
+            "../envs/darepro.yaml"
+        input:
+            f"{UDIR}/maps/{{umap}}.csv",
+        output:
+            [f"{UDIR}/episodes/{{umap}}/{{label}}/s{k}/result.json" for k in USTARTS],
+        log:
+            f"{UDIR}/logs/episodes/{{umap}}/{{label}}.log",
+        wildcard_constraints:
+            umap="|".join(UX["maps"]),
+            label="|".join(UX["planners"]),
+        params:
+            darepro=DAREPRO,
+            args=_user_episode_args,
+        resources:
+            mem_mb=2000,
+            runtime=30 * len(USTARTS),
+        shell:
+            "{params.darepro} episode --map {input} {params.args} --quiet > {log} 2>&1"
+
+    rule user_config:
+        conda:
+            "../envs/darepro.yaml"
+        output:
+            f"{UDIR}/config.yaml",
+        log:
+            f"{UDIR}/logs/config.log",
+        run:
+            # the section in the user's order (write-config would sort the labels)
+            import yaml
+            from darepro.world.mapfile import write_text_atomic
+
+            doc = {"user_experiment": UX, "stats": config["stats"]}
+            write_text_atomic(output[0], yaml.safe_dump(doc, sort_keys=False))
+
+    rule user_report:
+        conda:
+            "../envs/darepro.yaml"
+        input:
+            results=_user_results(),
+            config=f"{UDIR}/config.yaml",
+        output:
+            table=f"{UDIR}/table.csv",
+            markdown=f"{UDIR}/table.md",
+            curves=[f"{UDIR}/curves_{m}.png" for m in UX["maps"]],
+            report=f"{UDIR}/REPORT.md",
+        log:
+            f"{UDIR}/logs/report.log",
+        params:
+            darepro=DAREPRO,
+        shell:
+            "{params.darepro} user-report --config {input.config} --episodes {UDIR}/episodes "
+            "--out {UDIR} > {log} 2>&1"
+
+    rule user_all:
+        input:
+            f"{UDIR}/REPORT.md",
