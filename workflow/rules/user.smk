@@ -9,6 +9,7 @@ config.yaml (the effective config), and table.csv, table.md, curves_MAP.png, REP
 if "user_experiment" in config:
     validate(config["user_experiment"], "../schemas/user.schema.yaml")
 
+    from darepro.analysis.user_experiment import episode_args, import_map_args, result_paths
     from darepro.errors import DareproError
     from darepro.sim.planners import get_planner
 
@@ -26,45 +27,6 @@ if "user_experiment" in config:
             f"{', '.join(UX['planners'])}"
         )
 
-    def _scalar(v):
-        return v if isinstance(v, str) else json.dumps(v)
-
-    def _user_import_args(wc):
-        m = UX["maps"][wc.umap]
-        args = []
-        if "resolution" in m:
-            args.append(f"--resolution {m['resolution']}")
-        if "origin" in m:
-            args.append("--origin=" + ",".join(str(v) for v in m["origin"]))
-        if "unknown" in m:
-            args.append(f"--unknown {m['unknown']}")
-        if "min_obstacle_m2" in m:
-            args.append(f"--min-obstacle {m['min_obstacle_m2']}")
-        if "close_gaps_m" in m:
-            args.append(f"--close-gaps {m['close_gaps_m']}")
-        if "interior_at" in m:
-            args.append("--interior-at=" + ",".join(str(v) for v in m["interior_at"]))
-        return " ".join(args)
-
-    def _user_episode_args(wc):
-        p = UX["planners"][wc.label]
-        sets = {f"planner.params.{k}": v for k, v in (p.get("params") or {}).items()}
-        sets.update(UX.get("settings") or {})
-        args = [f"--planner {p['name']}", f"--start {','.join(map(str, USTARTS))}"]
-        args.append(f"--seed {UX.get('seed', 0)}")
-        args += [shlex.quote(f"--set={k}={_scalar(v)}") for k, v in sets.items()]
-        args += [f"--tag truth={wc.umap}", f"--tag label={wc.label}", "--tag start={start}"]
-        args.append(f"--out {UDIR}/episodes/{wc.umap}/{wc.label}/s{{start}}")
-        return " ".join(args)
-
-    def _user_results():
-        return [
-            f"{UDIR}/episodes/{m}/{label}/s{k}/result.json"
-            for m in UX["maps"]
-            for label in UX["planners"]
-            for k in USTARTS
-        ]
-
     rule user_import_map:
         conda:
             "../envs/darepro.yaml"
@@ -78,7 +40,7 @@ if "user_experiment" in config:
             umap="|".join(UX["maps"]),
         params:
             darepro=DAREPRO,
-            args=_user_import_args,
+            args=lambda wc: import_map_args(UX["maps"][wc.umap]),
             csv=lambda wc: Path(UX["maps"][wc.umap]["path"]).suffix.lower() == ".csv",
         run:
             if params.csv:  # a segment map is used as it is, with its starts file
@@ -107,7 +69,7 @@ if "user_experiment" in config:
             label="|".join(UX["planners"]),
         params:
             darepro=DAREPRO,
-            args=_user_episode_args,
+            args=lambda wc: episode_args(UX, wc.umap, wc.label, f"{UDIR}/episodes"),
         resources:
             mem_mb=2000,
             runtime=30 * len(USTARTS),
@@ -133,7 +95,7 @@ if "user_experiment" in config:
         conda:
             "../envs/darepro.yaml"
         input:
-            results=_user_results(),
+            results=result_paths(UX, f"{UDIR}/episodes"),
             config=f"{UDIR}/config.yaml",
         output:
             table=f"{UDIR}/table.csv",

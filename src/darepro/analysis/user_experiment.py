@@ -17,7 +17,9 @@ this module turns them into
 
 from __future__ import annotations
 
+import json
 import math
+import shlex
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -247,3 +249,61 @@ def write_user_outputs(
         report += [f"![{exp.name}: coverage and frontier size on {m}]({f.name})", ""]
     write_text_atomic(out / "REPORT.md", "\n".join(report))
     return [*written, *figures, out / "REPORT.md"]
+
+
+# Command-line arguments of the workflow's rules (workflow/rules/user.smk).
+
+
+def import_map_args(entry: Mapping[str, Any]) -> str:
+    """Return the ``darepro import-map`` options of one ``maps`` entry.
+
+    >>> import_map_args({"path": "p.png", "resolution": 0.05, "origin": [-1, 2, 0]})
+    '--resolution 0.05 --origin=-1,2,0'
+    """
+    args = []
+    if "resolution" in entry:
+        args.append(f"--resolution {entry['resolution']}")
+    if "origin" in entry:
+        args.append("--origin=" + ",".join(str(v) for v in entry["origin"]))
+    if "unknown" in entry:
+        args.append(f"--unknown {entry['unknown']}")
+    if "min_obstacle_m2" in entry:
+        args.append(f"--min-obstacle {entry['min_obstacle_m2']}")
+    if "close_gaps_m" in entry:
+        args.append(f"--close-gaps {entry['close_gaps_m']}")
+    if "interior_at" in entry:
+        args.append("--interior-at=" + ",".join(str(v) for v in entry["interior_at"]))
+    return " ".join(args)
+
+
+def _scalar(v: Any) -> str:
+    return v if isinstance(v, str) else json.dumps(v)
+
+
+def episode_args(section: Mapping[str, Any], map_name: str, label: str, out_dir: str) -> str:
+    """Return the ``darepro episode`` arguments (but ``--map``) of one (map, label) job.
+
+    >>> sec = {"planners": {"ig2": {"name": "ig", "params": {"lambda_m": 2.0}}}, "starts": 2}
+    >>> episode_args(sec, "maze", "ig2", "R")  # doctest: +NORMALIZE_WHITESPACE
+    '--planner ig --start 0,1 --seed 0 --set=planner.params.lambda_m=2.0 --tag truth=maze
+     --tag label=ig2 --tag start={start} --out R/maze/ig2/s{start}'
+    """
+    p = section["planners"][label]
+    sets = {f"planner.params.{k}": v for k, v in (p.get("params") or {}).items()}
+    sets.update(section.get("settings") or {})
+    args = [f"--planner {p['name']}", f"--start {','.join(map(str, range(section['starts'])))}"]
+    args.append(f"--seed {section.get('seed', 0)}")
+    args += [shlex.quote(f"--set={k}={_scalar(v)}") for k, v in sets.items()]
+    args += [f"--tag truth={map_name}", f"--tag label={label}", "--tag start={start}"]
+    args.append(f"--out {out_dir}/{map_name}/{label}/s{{start}}")
+    return " ".join(args)
+
+
+def result_paths(section: Mapping[str, Any], episodes_dir: str) -> list[str]:
+    """Return every episode's ``result.json`` path of the experiment."""
+    return [
+        f"{episodes_dir}/{m}/{label}/s{k}/result.json"
+        for m in section["maps"]
+        for label in section["planners"]
+        for k in range(section["starts"])
+    ]
