@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -351,3 +352,23 @@ def test_cli_bad_map_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixtu
     )
     assert "needs its resolution" in capsys.readouterr().err
     assert not (tmp_path / "ep").exists()
+
+
+def test_episode_on_a_yaml_map_equals_the_episode_on_its_import(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    write_map_server(tmp_path / "plan.yaml", floor_plan(200, 300), RES, (2.0, -1.0, 0.0))
+    assert main(["import-map", str(tmp_path / "plan.yaml"), "--out", str(tmp_path / "p.csv")]) == 0
+    for name in ("plan.yaml", "p.csv"):
+        args = ["episode", "--map", str(tmp_path / name), "--start-at=5.0,4.0", "--quiet"]
+        assert main([*args, "--out", str(tmp_path / name.replace(".", "_"))]) == 0
+    a = json.loads((tmp_path / "plan_yaml" / "result.json").read_text())
+    b = json.loads((tmp_path / "p_csv" / "result.json").read_text())
+    assert a["d_T_m"] == b["d_T_m"] > 0 and a["termination"] == "no_reachable_frontier"
+    assert a["map"]["sha256"] == b["map"]["sha256"]
+    capsys.readouterr()
+    cluttered = tmp_path / "clutter.csv"
+    args = ["--start", "0", "--role", "truth", "--out", str(cluttered)]
+    write_map_server(tmp_path / "big.yaml", floor_plan(), RES)
+    assert main(["make-clutter", "--map", str(tmp_path / "big.yaml"), *args]) == 0
+    assert len(read_segments(cluttered)) > len(load_map(tmp_path / "big.yaml"))
