@@ -372,3 +372,21 @@ def test_episode_on_a_yaml_map_equals_the_episode_on_its_import(
     write_map_server(tmp_path / "big.yaml", floor_plan(), RES)
     assert main(["make-clutter", "--map", str(tmp_path / "big.yaml"), *args]) == 0
     assert len(read_segments(cluttered)) > len(load_map(tmp_path / "big.yaml"))
+
+
+def test_scale_and_raw_states_and_in_between_pixels_are_walls(tmp_path: Path) -> None:
+    img = np.full((120, 160), BLACK, np.uint8)
+    img[10:110, 10:150] = WHITE
+    img[10:110, 80:82] = 128  # a grey wall: between the thresholds in scale mode
+    write_map_server(tmp_path / "s.yaml", img, RES, mode="scale")
+    raster = read_raster(tmp_path / "s.yaml")
+    occ, free, unknown = raster.states()
+    assert unknown[50, 80] and 0 < raster.values[50, 80] < 100 and free[50, 50] and occ[0, 0]
+    imp = import_raster(tmp_path / "s.yaml")  # the grey wall splits the room: largest half
+    assert imp.interior_area_m2 == pytest.approx(70 * 100 * RES * RES)
+    raw = np.full((120, 160), 100, np.uint8)  # raw: the grey value is the occupancy percent
+    raw[10:110, 10:150] = 0
+    raw[60, 60] = 50  # 0.5: neither above 0.65 nor below 0.196: unknown
+    write_map_server(tmp_path / "r.yaml", raw, RES, mode="raw")
+    occ, free, unknown = read_raster(tmp_path / "r.yaml").states()
+    assert occ[0, 0] and free[50, 50] and unknown[60, 60]
