@@ -390,3 +390,14 @@ def test_scale_and_raw_states_and_in_between_pixels_are_walls(tmp_path: Path) ->
     write_map_server(tmp_path / "r.yaml", raw, RES, mode="raw")
     occ, free, unknown = read_raster(tmp_path / "r.yaml").states()
     assert occ[0, 0] and free[50, 50] and unknown[60, 60]
+
+
+def test_a_leaky_interior_is_not_replaced_by_a_closed_closet(tmp_path: Path) -> None:
+    img, _ = leaky_plan()
+    img[185:198, 100:120] = BLACK  # a small closed room outside the leaking building
+    img[187:196, 102:118] = WHITE
+    write_map_server(tmp_path / "leak.yaml", img, RES)
+    with pytest.raises(MapFileError, match=r"leaks out of the map through 1 gap\(s\)"):
+        import_raster(tmp_path / "leak.yaml")
+    imp = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.05))
+    assert imp.interior_area_m2 == pytest.approx(156 * 256 * RES * RES)

@@ -512,7 +512,9 @@ def raster_walls(raster: OccupancyRaster, options: RasterOptions | None = None) 
     3. *Interior*: the 4-connected free region containing ``options.interior_at``, or else
        the largest free region that does not touch the image's edge. Pixels touching only
        at a corner are not connected (a diagonal wall is closed).
-    4. *Leaks*: if the region touches the image's edge it is not enclosed. Gaps up to
+    4. *Leaks*: if the region touches the image's edge it is not enclosed (nor is it when
+       a larger free region would be enclosed once narrow gaps are closed: then that one,
+       leaking, is the interior, not a closet that happens to be closed). Gaps up to
        ``max(close_gaps_m, GAP_PROBE_M)`` wide are found by a morphological closing of the
        solid pixels; with ``close_gaps_m > 0`` they are closed (only the closed pixels on
        the interior's side of each leaking gap become walls), otherwise the map is refused
@@ -544,6 +546,8 @@ def raster_walls(raster: OccupancyRaster, options: RasterOptions | None = None) 
             specks = int(small.sum())
     comp = _select_region(raster, ~solid, opts)
     gaps: list[Gap] = []
+    if opts.interior_at is None and not _touches_edge(comp):
+        comp = _larger_leaky_region(raster, solid, comp, opts)
     if _touches_edge(comp):
         comp, gaps = _close_leak(raster, solid, comp, opts)
     segments, n_boundary, n_hatch = _walls_of(raster, comp)
@@ -595,16 +599,45 @@ def _select_region(
     return np.asarray(labels == pick)
 
 
-def _close_leak(
-    raster: OccupancyRaster, solid: NDArray[np.bool_], comp: NDArray[np.bool_], opts: RasterOptions
-) -> tuple[NDArray[np.bool_], list[Gap]]:
-    res = raster.resolution_m
-    width = max(opts.close_gaps_m, GAP_PROBE_M)
-    g = max(1, math.ceil(width / res - 1e-9))
+def _closing(solid: NDArray[np.bool_], g: int) -> NDArray[np.bool_]:
+    """Solid pixels closed with a (g + 1)-pixel square: gaps up to g pixels wide filled."""
     pad = g + 1
     s = np.pad(solid.astype(np.uint8), pad)
     closed = ndimage.minimum_filter(ndimage.maximum_filter(s, size=g + 1), size=g + 1)
-    closed = closed[pad:-pad, pad:-pad].astype(bool) | solid
+    return np.asarray(closed[pad:-pad, pad:-pad].astype(bool) | solid)
+
+
+def _larger_leaky_region(
+    raster: OccupancyRaster, solid: NDArray[np.bool_], comp: NDArray[np.bool_], opts: RasterOptions
+) -> NDArray[np.bool_]:
+    """Return the free region of a larger interior that leaks through a narrow gap, if any.
+
+    The largest enclosed region (``comp``) may be a closet while the real interior leaks to
+    the image's edge. Closing gaps up to :data:`GAP_PROBE_M` only shrinks free regions, so
+    an enclosed region of the closed map larger than ``comp`` lies in another, leaking one.
+    """
+    width = max(opts.close_gaps_m, GAP_PROBE_M)
+    closed = _closing(solid, max(1, math.ceil(width / raster.resolution_m - 1e-9)))
+    labels, n = ndimage.label(~closed, structure=_FOUR)
+    if n == 0:
+        return comp
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    sizes[0] = 0
+    edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    sizes[edge] = 0
+    best = int(np.argmax(sizes))
+    if sizes[best] <= int(comp.sum()):
+        return comp
+    r, c = (int(v[0]) for v in np.nonzero(labels == best))
+    original, _ = ndimage.label(~solid, structure=_FOUR)
+    return np.asarray(original == original[r, c])
+
+
+def _close_leak(
+    raster: OccupancyRaster, solid: NDArray[np.bool_], comp: NDArray[np.bool_], opts: RasterOptions
+) -> tuple[NDArray[np.bool_], list[Gap]]:
+    width = max(opts.close_gaps_m, GAP_PROBE_M)
+    closed = _closing(solid, max(1, math.ceil(width / raster.resolution_m - 1e-9)))
     added = closed & ~solid & comp
     labels, n = ndimage.label(comp & ~closed, structure=_FOUR)
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
@@ -650,7 +683,7 @@ def _close_leak(
             Gap(
                 x_m=x,
                 y_m=y,
-                width_m=extent * res,
+                width_m=extent * raster.resolution_m,
                 rows=(int(rr.min()), int(rr.max())),
                 cols=(int(cc.min()), int(cc.max())),
             )
