@@ -401,3 +401,15 @@ def test_a_leaky_interior_is_not_replaced_by_a_closed_closet(tmp_path: Path) -> 
         import_raster(tmp_path / "leak.yaml")
     imp = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.05))
     assert imp.interior_area_m2 == pytest.approx(156 * 256 * RES * RES)
+
+
+def test_episode_start_at_picks_the_interior_of_the_start(tmp_path: Path) -> None:
+    img = np.full((200, 300), BLACK, np.uint8)
+    img[10:190, 10:200] = WHITE  # the larger room: x 0.5-10, y 0.5-9.5 m
+    img[10:190, 210:290] = WHITE  # a smaller room beside it: x 10.5-14.5 m
+    write_map_server(tmp_path / "two.yaml", img, RES)
+    args = ["episode", "--map", str(tmp_path / "two.yaml"), "--quiet"]
+    assert main([*args, "--start-at=12.5,5.0", "--out", str(tmp_path / "small")]) == 0
+    doc = json.loads((tmp_path / "small" / "result.json").read_text())
+    assert doc["known_interior_fraction"] > 0.99
+    assert doc["d_T_m"] < 30  # explored the 4 x 9 m room only

@@ -54,7 +54,8 @@ def add_map_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--interior-at",
         metavar="X,Y",
-        help="a point inside the interior, metres (default: the largest enclosed free region)",
+        help="a point inside the interior, metres (default: --start-at where a command has "
+        "it, else the largest enclosed free region)",
     )
 
 
@@ -76,6 +77,12 @@ def raster_options(args: argparse.Namespace) -> RasterOptions:
     """Return the :class:`RasterOptions` given on the command line."""
     origin = _floats(args.origin, "--origin", (2, 3))
     at = _floats(args.interior_at, "--interior-at", (2,))
+    start_at = getattr(args, "start_at", None)
+    if at is None and start_at is not None:  # the interior is the free region of the start
+        try:
+            at = _floats(start_at, "--start-at", (2,))
+        except ConfigError:
+            at = None  # darepro episode reports a malformed --start-at itself
     return RasterOptions(
         resolution_m=args.resolution,
         origin=(origin[0], origin[1], origin[2] if len(origin) == 3 else 0.0)
