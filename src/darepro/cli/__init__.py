@@ -16,7 +16,9 @@ from darepro.cli import (
     aggregate,
     check,
     episode,
+    export_map,
     fig_maps,
+    import_map,
     make_clutter,
     make_figure,
     make_map,
@@ -24,7 +26,9 @@ from darepro.cli import (
     map_info,
     planners,
     report,
+    show_map,
     snapshot,
+    user_report,
     view,
     write_config,
 )
@@ -35,6 +39,9 @@ COMMANDS = [
     planners,
     make_map,
     map_info,
+    import_map,
+    export_map,
+    show_map,
     make_clutter,
     fig_maps,
     view,
@@ -45,6 +52,7 @@ COMMANDS = [
     make_figure,
     report,
     check,
+    user_report,
 ]
 
 
