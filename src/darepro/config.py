@@ -127,6 +127,128 @@ class PlannerConfig:
 
 
 @dataclass(frozen=True)
+class ProtocolConfig:
+    """Simulation protocol: the paper's (the defaults) or the authors' public code's choices.
+
+    Each field is one difference between the paper's protocol, as darepro implements it,
+    and the authors' public re-implementation (``protocols/public_code.yaml`` switches them
+    all; README, "Protocols"). The defaults reproduce the paper protocol exactly.
+    """
+
+    mapping: str = field(
+        default="certified",
+        metadata=spec(
+            "scan integration: certified (a cell is free only if its whole square is seen "
+            "wall-free) or ray_traversal (cells a ray passes through up to its end point are "
+            "free, a hit's cell occupied, occupied wins, a new free cell needs no purely "
+            "unknown 4-neighbour)",
+            choices=("certified", "ray_traversal"),
+        ),
+    )
+    walls: str = field(
+        default="touch",
+        metadata=spec(
+            "ground-truth raster: touch (a cell is occupied iff its closed square touches a "
+            "wall) or line (each segment drawn as the line of cells it passes through)",
+            choices=("touch", "line"),
+        ),
+    )
+    connectivity: int = field(
+        default=8,
+        metadata=spec(
+            "path connectivity: 8 (steps 1 and sqrt 2) or 4 (unit steps, BFS)",
+            unit="neighbours",
+            ge=4,
+            le=8,
+        ),
+    )
+    motion: str = field(
+        default="cells",
+        metadata=spec(
+            "how the robot follows a path: cells (one cell per step, scan at each centre) or "
+            "line_of_sight (straight to the last path cell in sight, then along the path, "
+            "with continuous waypoints at most waypoint_spacing_cells apart)",
+            choices=("cells", "line_of_sight"),
+        ),
+    )
+    waypoint_spacing_cells: float = field(
+        default=1.5,
+        metadata=spec(
+            "largest distance between waypoints (scans) of line_of_sight motion",
+            unit="cells",
+            gt=0.0,
+            le=100.0,
+        ),
+    )
+    path_map: str = field(
+        default="known",
+        metadata=spec(
+            "cells the robot's paths may use, for every planner: known (known free cells) "
+            "or predicted (known free plus predicted free cells)",
+            choices=("known", "predicted"),
+        ),
+    )
+    prediction_extent: str = field(
+        default="window",
+        metadata=spec(
+            "cells the oracle predicts: window (the local window) or all (every unknown "
+            "cell; the window still bounds DA's set R and the candidates)",
+            choices=("window", "all"),
+        ),
+    )
+    frontiers: str = field(
+        default="adjacent8",
+        metadata=spec(
+            "frontier rule: adjacent8 (free cells 8-adjacent to unknown) or "
+            "adjacent4_decimated (4-adjacent, then thinned on a checkerboard)",
+            choices=("adjacent8", "adjacent4_decimated"),
+        ),
+    )
+    frontier_min_distance_cells: float = field(
+        default=0.0,
+        metadata=spec(
+            "frontiers whose path length from the robot is below this are not goals",
+            unit="cells",
+            ge=0.0,
+            le=1000.0,
+        ),
+    )
+    ig_score: str = field(
+        default="log_max1",
+        metadata=spec(
+            "information-gain utility: log_max1 (lambda ln max(G, 1) - d) or log1p "
+            "(lambda ln(1 + G) - d)",
+            choices=("log_max1", "log1p"),
+        ),
+    )
+    ig_gain_at: str = field(
+        default="path",
+        metadata=spec(
+            "where information gain is collected: path (every scan along the path, union) "
+            "or goal (one scan at the goal cell)",
+            choices=("path", "goal"),
+        ),
+    )
+    starts: str = field(
+        default="farthest_point",
+        metadata=spec(
+            "start locations: farthest_point (the map's starts file, or farthest-point "
+            "sampling) or uniform (uniformly random interior cells, seeded by starts_seed)",
+            choices=("farthest_point", "uniform"),
+        ),
+    )
+    starts_seed: int = field(
+        default=0, metadata=spec("seed of uniform start locations", ge=0, le=2**63 - 1)
+    )
+
+    def __post_init__(self) -> None:
+        if self.connectivity not in (4, 8):
+            raise ConfigError(
+                f"config.protocol.connectivity: {self.connectivity!r} is not valid; expected 4 or 8"
+            )
+
+
+@dataclass(frozen=True)
 class EpisodeConfig:
     """Everything that determines an episode besides the map and the start location."""
 
@@ -144,6 +266,7 @@ class EpisodeConfig:
     path: PathConfig = field(default_factory=PathConfig)
     prediction: PredictionConfig = field(default_factory=PredictionConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
 
 
 # --------------------------------------------------------------------------------------

@@ -180,7 +180,11 @@ def _parse_xy(text: str) -> tuple[float, float]:
 
 
 def resolve_start(
-    world: World, map_path: Path, start: int | None, start_at: str | None
+    world: World,
+    map_path: Path,
+    start: int | None,
+    start_at: str | None,
+    config: EpisodeConfig | None = None,
 ) -> tuple[tuple[int, int], int | None]:
     """Return the start cell and its index (None for ``--start-at``), validated."""
     if start_at is not None:
@@ -188,7 +192,11 @@ def resolve_start(
         cell = tuple(int(v) for v in world.frame.cell_of((x, y)))
         return world.check_start((cell[0], cell[1]), what=f"--start-at {x},{y}:"), None
     k = 0 if start is None else start
-    cells = start_cells(world, map_path)
+    proto = config.protocol if config is not None else None
+    if proto is not None and proto.starts != "farthest_point":
+        cells = start_cells(world, map_path, proto.starts, proto.starts_seed)
+    else:
+        cells = start_cells(world, map_path)
     if not 0 <= k < len(cells):
         raise ConfigError(
             f"--start: {k} is out of range; expected 0 <= K < {len(cells)} for {map_path}"
@@ -304,7 +312,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
     for k in starts:
         map_path = Path(for_start(str(args.map), k))
         world = world_of(map_path)
-        cell, index = resolve_start(world, map_path, k, args.start_at)
+        cell, index = resolve_start(world, map_path, k, args.start_at, config)
         pred_path = pred_world = None
         if args.prediction_map is not None:
             pred_path = Path(for_start(str(args.prediction_map), k))

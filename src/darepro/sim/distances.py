@@ -25,10 +25,12 @@ class WindowGraph:
     ----------
     passable : ndarray of shape (h, w), bool
         Cells a path may use.
+    connectivity : int
+        8 (steps 1 and sqrt 2, the paper protocol) or 4 (unit steps only).
 
     """
 
-    def __init__(self, passable: NDArray[np.bool_]) -> None:
+    def __init__(self, passable: NDArray[np.bool_], connectivity: int = 8) -> None:
         h, w = passable.shape
         self.shape = (h, w)
         pw = w + 2
@@ -40,6 +42,8 @@ class WindowGraph:
         self._buckets = np.zeros((3, n), dtype=np.int64)
         self._ortho = np.array([-pw, -1, 1, pw], dtype=np.int64)
         self._diag = np.array([-pw - 1, -pw + 1, pw - 1, pw + 1], dtype=np.int64)
+        if connectivity == 4:
+            self._diag = np.zeros(0, dtype=np.int64)
 
     def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
         """Return shortest 8-connected path lengths (cells) from ``source``.
@@ -127,7 +131,7 @@ def _bucket_kernel(
                             s = nb % 3
                             buckets[s, counts[s]] = v
                             counts[s] += 1
-            for q in range(4):
+            for q in range(diag.shape[0]):
                 v = u + diag[q]
                 if passable[v]:
                     nd = du + sqrt2

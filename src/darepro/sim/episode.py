@@ -14,6 +14,7 @@ result writer) read them, and nothing here knows about them.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable, Iterable, Iterator
@@ -24,9 +25,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from darepro.config import EpisodeConfig
-from darepro.grid import FREE, UNKNOWN
-from darepro.sim.lidar import Scan, first_ray_angle, scan
-from darepro.sim.mapping import footprint
+from darepro.grid import FREE, UNKNOWN, GridFrame
+from darepro.sim.lidar import Scan, first_ray_angle, scan, segment_clear, thin_scan
+from darepro.sim.mapping import footprint, integrate_rays
 from darepro.sim.paths import PathSearch
 from darepro.sim.planners import Decision, PlanningContext, check_decision, get_planner
 from darepro.sim.robot_map import MapUpdate, RobotMap
@@ -179,7 +180,13 @@ class Episode:
         frame = world.frame
         cell_m = frame.cell_size
         interior = world.interior
-        robot_map = RobotMap(frame.shape, cfg.path.clearance_cap_cells)
+        proto = cfg.protocol
+        robot_map = RobotMap(frame.shape, cfg.path.clearance_cap_cells, proto.frontiers)
+        rays = proto.mapping == "ray_traversal"
+        line_of_sight = proto.motion == "line_of_sight"
+        check_moves = rays or line_of_sight
+        walls = world.index.segments
+        blocked_moves = 0
         timings = dict.fromkeys(PHASES, 0.0)
         t_begin = time.perf_counter()
 
@@ -193,14 +200,21 @@ class Episode:
         cov_curve: list[float] = []
         fr_curve: list[int] = []
 
-        def sense(at: tuple[int, int]) -> tuple[Scan, MapUpdate]:
+        def sense(
+            at: tuple[int, int], at_xy: NDArray[np.float64] | None = None
+        ) -> tuple[Scan, MapUpdate]:
             nonlocal known_interior
             t0 = time.perf_counter()
-            xy = frame.center_of(at)
-            sc = scan(world.index, xy, self.theta0, cfg.sensor)
-            t1 = time.perf_counter()
-            fp = footprint(sc, frame, robot_map.grid)
-            upd = robot_map.observe(fp, at)
+            xy = frame.center_of(at) if at_xy is None else at_xy
+            if rays:
+                sc = thin_scan(world.index, xy, self.theta0, cfg.sensor)
+                t1 = time.perf_counter()
+                upd = robot_map.observe_rays(integrate_rays(robot_map.grid, sc, frame), at)
+            else:
+                sc = scan(world.index, xy, self.theta0, cfg.sensor)
+                t1 = time.perf_counter()
+                fp = footprint(sc, frame, robot_map.grid)
+                upd = robot_map.observe(fp, at)
             for cells in (upd.new_free, upd.new_occupied):
                 if len(cells):
                     known_interior += int(interior[cells[:, 0], cells[:, 1]].sum())
@@ -224,11 +238,14 @@ class Episode:
         need_plan = True
         goal = cell
         path: list[tuple[int, int]] = []
+        pos = frame.center_of(cell)
+        waypoints: list[NDArray[np.float64]] = []
         while True:
             decision: Decision | None = None
             plan_s = 0.0
             if need_plan:
-                decision, plan_s = plan(cell)
+                source = cell if not line_of_sight else _source_cell(robot_map, frame, pos, walls)
+                decision, plan_s = plan(source)
                 if decision is None:
                     termination = "no_reachable_frontier"
                 else:
@@ -236,6 +253,10 @@ class Episode:
                     fallbacks += int(decision.fallback)
                     goal = decision.goal
                     path = [(int(r), int(c)) for r, c in decision.path[:0:-1]]  # reversed
+                    if line_of_sight:
+                        waypoints = _line_of_sight_waypoints(
+                            pos, decision.path, frame, walls, proto.waypoint_spacing_cells
+                        )[::-1] or [frame.center_of(goal)]
             if termination is None and steps >= cfg.max_steps:
                 termination = "budget_exhausted"
             cov_curve.append(known_interior * frame.cell_area)
@@ -256,14 +277,35 @@ class Episode:
             )
             if termination is not None:
                 break
+            if line_of_sight:
+                wp = waypoints.pop()
+                if not segment_clear(walls, pos, wp):
+                    blocked_moves += 1
+                distance += float(np.hypot(*(wp - pos)))
+                pos = wp
+                rc = frame.cell_of(pos)
+                cell = (int(rc[0]), int(rc[1]))
+                steps += 1
+                traj.append(cell)
+                dist_curve.append(distance)
+                sc, upd = sense(cell, pos)
+                need_plan = not waypoints or upd.n_changed > 0 or not robot_map.frontier[goal]
+                continue
             nxt = path.pop()
             diag = nxt[0] != cell[0] and nxt[1] != cell[1]
+            if check_moves and not segment_clear(
+                walls, frame.center_of(cell), frame.center_of(nxt)
+            ):
+                blocked_moves += 1
             distance += cell_m * (math.sqrt(2.0) if diag else 1.0)
             cell = nxt
             steps += 1
             traj.append(cell)
             dist_curve.append(distance)
             sc, upd = sense(cell)
+            if rays:
+                need_plan = cell == goal or upd.n_changed > 0 or not robot_map.frontier[goal]
+                continue
             need_plan = cell == goal or upd.n_new_known > 0 or not robot_map.frontier[goal]
 
         timings["total"] = time.perf_counter() - t_begin
@@ -279,7 +321,72 @@ class Episode:
             timings_s=timings,
             known_interior_fraction=_known_fraction(world, self.start, robot_map.grid),
             fallbacks=fallbacks,
+            extra={"blocked_moves": blocked_moves} if check_moves else {},
         )
+
+
+def _source_cell(
+    robot_map: RobotMap, frame: GridFrame, pos: NDArray[np.float64], walls: NDArray[np.float64]
+) -> tuple[int, int]:
+    """Return the cell line-of-sight motion plans from: the nearest free cell in sight.
+
+    Off a cell centre the robot's own cell need not be known free (it may touch a wall).
+    Cells are tried by increasing 4-neighbour distance from the robot's cell, and within the
+    first distance that has one, the free cell whose centre is nearest to the robot and in
+    straight-line sight (no wall between) is taken.
+    """
+    rc = frame.cell_of(pos)
+    r0, c0 = int(rc[0]), int(rc[1])
+    h, w = robot_map.shape
+    for level in range(0, 11):
+        found: list[tuple[float, int, int]] = []
+        for dr in range(-level, level + 1):
+            rest = level - abs(dr)
+            for dc in {-rest, rest}:
+                r, c = r0 + dr, c0 + dc
+                if 0 <= r < h and 0 <= c < w and robot_map.free[r, c]:
+                    centre = frame.center_of((r, c))
+                    if level == 0 or segment_clear(walls, pos, centre):
+                        found.append((float(np.hypot(*(centre - pos))), r, c))
+        if found:
+            _, r, c = min(found)
+            return (r, c)
+    return (r0, c0)
+
+
+def _line_of_sight_waypoints(
+    pos: NDArray[np.float64],
+    path: NDArray[np.int64],
+    frame: GridFrame,
+    walls: NDArray[np.float64],
+    spacing_cells: float,
+) -> list[NDArray[np.float64]]:
+    """Waypoints of line-of-sight motion along a planned path of cells.
+
+    The robot drives in a straight line from ``pos`` to the last cell of the path it can
+    see (the end of the path's visible prefix, found by bisection as in the public code),
+    then from cell centre to cell centre along the rest of the path. Every leg is cut into
+    equal pieces at most ``spacing_cells`` long; the robot scans at each waypoint.
+    """
+    pts = [pos] + [frame.center_of((int(r), int(c))) for r, c in path]
+    lo, hi = 0, len(pts)  # pts[0] is always visible; find the first invisible index
+    while lo + 1 < hi:
+        mid = (lo + hi) // 2
+        if segment_clear(walls, pos, pts[mid]):
+            lo = mid
+        else:
+            hi = mid
+    legs = [pos, *pts[max(lo, 1) :]]
+    step = spacing_cells * frame.cell_size
+    out: list[NDArray[np.float64]] = []
+    for a, b in itertools.pairwise(legs):
+        d = float(np.hypot(*(b - a)))
+        if d == 0.0:
+            continue
+        n = max(1, math.ceil(d / step))
+        for k in range(1, n + 1):
+            out.append(a + (b - a) * (k / n))
+    return out
 
 
 def _known_fraction(world: World, start: tuple[int, int], grid: NDArray[np.uint8]) -> float:

@@ -18,8 +18,17 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, UNKNOWN
 
+FRONTIER_RULES = ("adjacent8", "adjacent4_decimated")
+"""``adjacent8``: the paper protocol. ``adjacent4_decimated``: the authors' public code,
+free cells 4-adjacent to observable unknown space, then thinned (:func:`decimate`)."""
 
-def frontier_mask(grid: NDArray[np.uint8], unobservable: NDArray[np.bool_]) -> NDArray[np.bool_]:
+
+def frontier_mask(
+    grid: NDArray[np.uint8],
+    unobservable: NDArray[np.bool_],
+    rule: str = "adjacent8",
+    parity: int = 0,
+) -> NDArray[np.bool_]:
     """Return the frontier cells of a map.
 
     Parameters
@@ -28,6 +37,11 @@ def frontier_mask(grid: NDArray[np.uint8], unobservable: NDArray[np.bool_]) -> N
         The robot's map.
     unobservable : ndarray of shape (H, W), bool
         Unknown cells that no longer count (see the module docstring).
+    rule : str
+        One of :data:`FRONTIER_RULES`.
+    parity : int
+        ``(row + col) % 2`` of ``grid[0, 0]`` in the full grid (for the decimation of a
+        sub-grid).
 
     Returns
     -------
@@ -42,7 +56,27 @@ def frontier_mask(grid: NDArray[np.uint8], unobservable: NDArray[np.bool_]) -> N
 
     """
     open_unknown = (grid == UNKNOWN) & ~unobservable
-    return (grid == FREE) & _dilate8(open_unknown)
+    if rule == "adjacent8":
+        return (grid == FREE) & _dilate8(open_unknown)
+    if rule != "adjacent4_decimated":
+        raise ValueError(f"unknown frontier rule {rule!r}; expected one of {FRONTIER_RULES}")
+    return decimate((grid == FREE) & _dilate4(open_unknown), parity)
+
+
+def decimate(frontier: NDArray[np.bool_], parity: int = 0) -> NDArray[np.bool_]:
+    """Thin frontier cells on a checkerboard.
+
+    A frontier cell on a *black* square (``(row + col + parity)`` even) is always kept; one
+    on a white square is kept only if none of its 4-neighbours is a frontier. A band of
+    frontier cells loses about half of them, an isolated cell is never lost.
+
+    >>> decimate(np.ones((1, 4), bool)).astype(int).tolist()
+    [[1, 0, 1, 0]]
+    """
+    h, w = frontier.shape
+    rr, cc = np.indices((h, w))
+    black = (rr + cc + parity) % 2 == 0
+    return frontier & (black | ~_dilate4(frontier & black))
 
 
 def update_frontiers(
@@ -50,6 +84,7 @@ def update_frontiers(
     grid: NDArray[np.uint8],
     unobservable: NDArray[np.bool_],
     box: tuple[int, int, int, int],
+    rule: str = "adjacent8",
 ) -> int:
     """Recompute, in place, the frontier cells a change inside ``box`` may affect.
 
@@ -70,9 +105,14 @@ def update_frontiers(
     h, w = grid.shape
     r0, r1, c0, c1 = box
     # Cells one beyond the box may change; their neighbours one further are read.
-    a0, a1, b0, b1 = max(0, r0 - 1), min(h, r1 + 1), max(0, c0 - 1), min(w, c1 + 1)
-    e0, e1, f0, f1 = max(0, a0 - 1), min(h, a1 + 1), max(0, b0 - 1), min(w, b1 + 1)
-    sub = frontier_mask(grid[e0:e1, f0:f1], unobservable[e0:e1, f0:f1])
+    # Decimation reaches one cell further each way.
+    m = 1 if rule == "adjacent8" else 2
+    a0, a1, b0, b1 = max(0, r0 - m), min(h, r1 + m), max(0, c0 - m), min(w, c1 + m)
+    e0, e1, f0, f1 = max(0, a0 - m), min(h, a1 + m), max(0, b0 - m), min(w, b1 + m)
+    if rule == "adjacent8":
+        sub = frontier_mask(grid[e0:e1, f0:f1], unobservable[e0:e1, f0:f1])
+    else:
+        sub = frontier_mask(grid[e0:e1, f0:f1], unobservable[e0:e1, f0:f1], rule, (e0 + f0) % 2)
     new = sub[a0 - e0 : a1 - e0, b0 - f0 : b1 - f0]
     old = frontier[a0:a1, b0:b1]
     delta = int(new.sum()) - int(old.sum())
@@ -92,3 +132,11 @@ def _dilate8(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
                 continue
             out |= p[1 + dr : 1 + dr + h, 1 + dc : 1 + dc + w]
     return out
+
+
+def _dilate4(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Return cells with a True cell among their 4 neighbours (not counting themselves)."""
+    h, w = mask.shape
+    p = np.zeros((h + 2, w + 2), dtype=np.bool_)
+    p[1:-1, 1:-1] = mask
+    return p[:-2, 1:-1] | p[2:, 1:-1] | p[1:-1, :-2] | p[1:-1, 2:]

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN, GridFrame
 from darepro.sim.lidar import Scan
+from darepro.world.truth import traverse_cells
 
 GROW_M = 1e-7
 """Each square is grown by this much, metres, before it is certified free."""
@@ -106,9 +107,19 @@ class CertificationTable:
 
 @functools.lru_cache(maxsize=16)
 def certification_table(
-    cell_size: float, n_rays: int, theta0: float, max_range: float
+    cell_size: float,
+    n_rays: int,
+    theta0: float,
+    max_range: float,
+    dx: float = 0.0,
+    dy: float = 0.0,
 ) -> CertificationTable:
-    """Return the :class:`CertificationTable` of a sensor (cached per argument tuple)."""
+    """Return the :class:`CertificationTable` of a sensor (cached per argument tuple).
+
+    ``(dx, dy)``, metres, is the sensor's offset from the centre of its cell (zero for the
+    paper protocol's robot, which always scans from a cell centre; line-of-sight motion
+    scans from anywhere).
+    """
     p = int(math.ceil(max_range / cell_size)) + 1
     size = 2 * p + 1
     counts = np.zeros(size * size, dtype=np.int64)
@@ -124,11 +135,15 @@ def certification_table(
         np.zeros(0),
         cert,
         True,
+        dx,
+        dy,
     )
     starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     beams = np.zeros(int(starts[-1]), dtype=np.int64)
     radii = np.zeros(int(starts[-1]), dtype=np.float64)
-    _table_kernel(cell_size, p, n_rays, theta0, max_range, starts, beams, radii, cert, False)
+    _table_kernel(
+        cell_size, p, n_rays, theta0, max_range, starts, beams, radii, cert, False, dx, dy
+    )
     for arr in (starts, beams, radii, cert):
         arr.setflags(write=False)
     return CertificationTable(p, starts, beams, radii, cert)
@@ -140,7 +155,7 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
     Parameters
     ----------
     scan : Scan
-        Taken from a cell centre of ``frame``.
+        Taken from any point of ``frame`` (the paper protocol's robot scans from cell centres).
     frame : GridFrame
     known : ndarray of shape frame.shape, uint8, optional
         The robot's map; cells already known are skipped (left ``UNKNOWN`` in the patch),
@@ -152,9 +167,13 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
 
     """
     rc = frame.cell_of(scan.origin_xy)
-    if np.abs(frame.center_of(rc) - scan.origin_xy).max() > 1e-9:
-        raise ValueError(f"scan origin {scan.origin_xy.tolist()} is not a cell centre of the grid")
-    table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)
+    off = scan.origin_xy - frame.center_of(rc)
+    if np.abs(off).max() > 1e-9:  # off a cell centre (line-of-sight motion)
+        table = certification_table(
+            frame.cell_size, scan.n_rays, scan.theta0, scan.max_range, float(off[0]), float(off[1])
+        )
+    else:
+        table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)
     p = table.radius
     row0, col0 = int(rc[0]) - p, int(rc[1]) - p
     patch = np.zeros((2 * p + 1, 2 * p + 1), dtype=np.uint8)
@@ -275,6 +294,8 @@ def _table_kernel(
     radii: NDArray[np.float64],
     cert: NDArray[np.bool_],
     count_only: bool,
+    dx: float,
+    dy: float,
 ) -> None:  # pragma: no cover - compiled
     """Fill the certification table (first pass: count entries per cell into ``starts``)."""
     delta = 2.0 * math.pi / n
@@ -285,11 +306,12 @@ def _table_kernel(
     for i in range(size):
         for j in range(size):
             cell = i * size + j
-            # The sensor is at the centre of cell (p, p): offsets are exact multiples of s/2.
-            x0 = (j - p - 0.5) * s - g
-            x1 = (j - p + 0.5) * s + g
-            y0 = (i - p - 0.5) * s - g
-            y1 = (i - p + 0.5) * s + g
+            # The sensor is at the centre of cell (p, p) plus (dx, dy): at the centre the
+            # offsets are exact multiples of s/2 (x - 0.0 is x exactly).
+            x0 = (j - p - 0.5) * s - g - dx
+            x1 = (j - p + 0.5) * s + g - dx
+            y0 = (i - p - 0.5) * s - g - dy
+            y1 = (i - p + 0.5) * s + g - dy
             far = math.sqrt(max(x0 * x0, x1 * x1) + max(y0 * y0, y1 * y1))
             if far + SLACK_M >= max_range:
                 continue
@@ -402,3 +424,131 @@ def _footprint_kernel(
                         continue
                 patch[i, j] = OCCUPIED
     return bad
+
+
+# --------------------------------------------------------------------------------------
+# The authors' public code's rule: ray traversal (protocol.mapping = "ray_traversal")
+
+
+@dataclass(frozen=True, eq=False)
+class RayUpdate:
+    """What one scan changed under the ray-traversal rule.
+
+    Parameters
+    ----------
+    new_free, new_occupied : ndarray of shape (K, 2), int64
+        Cells that turned from unknown to free / occupied.
+    turned_occupied : ndarray of shape (K, 2), int64
+        Cells that turned from free to occupied (occupied wins over free).
+
+    """
+
+    new_free: NDArray[np.int64]
+    new_occupied: NDArray[np.int64]
+    turned_occupied: NDArray[np.int64]
+
+
+def ray_traversal_patch(
+    scan: Scan, frame: GridFrame
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], int, int]:
+    """Return the cells a scan's rays pass through and the cells of its hits, as a patch.
+
+    Each ray runs from the sensor along its centre line to its end point (its range); every
+    cell it passes through up to and including the end point's is *traversed*
+    (:func:`darepro.world.truth.traverse_cells`), and the cell containing a hit point is
+    *hit*. Returns ``(traversed, hit, row0, col0)``, patches of the same shape whose cell
+    ``[0, 0]`` is grid cell ``(row0, col0)``, with one cell of margin all round.
+    """
+    s = frame.cell_size
+    p = patch_radius(frame, scan.max_range) + 1
+    rc = frame.cell_of(scan.origin_xy)
+    row0, col0 = int(rc[0]) - p, int(rc[1]) - p
+    size = 2 * p + 1
+    traversed = np.zeros((size, size), dtype=np.bool_)
+    hit = np.zeros((size, size), dtype=np.bool_)
+    ou = (scan.origin_xy[0] - frame.origin_xy[0]) / s - col0
+    ov = (scan.origin_xy[1] - frame.origin_xy[1]) / s - row0
+    ends = scan.endpoints()
+    eu = (ends[:, 0] - frame.origin_xy[0]) / s - col0
+    ev = (ends[:, 1] - frame.origin_xy[1]) / s - row0
+    _traverse_rays(float(ou), float(ov), eu, ev, traversed)
+    if scan.hit.any():
+        hu = np.floor((scan.hit_xy[scan.hit, 0] - frame.origin_xy[0]) / s).astype(np.int64) - col0
+        hv = np.floor((scan.hit_xy[scan.hit, 1] - frame.origin_xy[1]) / s).astype(np.int64) - row0
+        ok = (hu >= 0) & (hu < size) & (hv >= 0) & (hv < size)
+        hit[hv[ok], hu[ok]] = True
+    return traversed, hit, row0, col0
+
+
+def integrate_rays(grid: NDArray[np.uint8], scan: Scan, frame: GridFrame) -> RayUpdate:
+    """Write one scan into the robot's map with the ray-traversal rule, in place.
+
+    * a hit cell turns **occupied**, also when it was free (occupied wins over free);
+    * an unknown cell a ray passes through turns **free** unless it is hit, and only if
+      none of its 4-neighbours is still *purely* unknown afterwards (unknown and neither
+      traversed nor hit by this scan); otherwise it stays unknown.
+
+    No certification that the whole cell is free of walls: a free cell may touch a wall.
+    """
+    return apply_ray_patch(grid, *ray_traversal_patch(scan, frame))
+
+
+def apply_ray_patch(
+    grid: NDArray[np.uint8],
+    traversed: NDArray[np.bool_],
+    hit: NDArray[np.bool_],
+    row0: int,
+    col0: int,
+    write: bool = True,
+) -> RayUpdate:
+    """Apply :func:`ray_traversal_patch`'s output to ``grid`` (see :func:`integrate_rays`).
+
+    With ``write=False`` the grid is left as it is and only the changes are returned (what
+    a scan there would change: the public code's information gain).
+    """
+    h, w = grid.shape
+    size = traversed.shape[0]
+    r0, c0 = max(row0, 0), max(col0, 0)
+    r1, c1 = min(row0 + size, h), min(col0 + size, w)
+    empty = np.zeros((0, 2), dtype=np.int64)
+    if r0 >= r1 or c0 >= c1:
+        return RayUpdate(empty, empty.copy(), empty.copy())
+    sub = grid[r0:r1, c0:c1]
+    t = traversed[r0 - row0 : r1 - row0, c0 - col0 : c1 - col0]
+    k = hit[r0 - row0 : r1 - row0, c0 - col0 : c1 - col0]
+    unknown = sub == UNKNOWN
+    pure = unknown & ~t & ~k
+    # Outside the sub-grid nothing changes: grid cells there count as they are, and cells
+    # beyond the grid edge count as purely unknown (nothing can be seen there).
+    pad = np.ones((sub.shape[0] + 2, sub.shape[1] + 2), dtype=np.bool_)
+    pad[1:-1, 1:-1] = pure
+    er0, ec0 = r0 - 1, c0 - 1
+    for side in range(4):
+        # Fill the one-cell frame of `pad` from the grid where it exists.
+        if side == 0 and er0 >= 0:
+            pad[0, 1:-1] = grid[er0, c0:c1] == UNKNOWN
+        if side == 1 and r1 < h:
+            pad[-1, 1:-1] = grid[r1, c0:c1] == UNKNOWN
+        if side == 2 and ec0 >= 0:
+            pad[1:-1, 0] = grid[r0:r1, ec0] == UNKNOWN
+        if side == 3 and c1 < w:
+            pad[1:-1, -1] = grid[r0:r1, c1] == UNKNOWN
+    nb_pure = pad[:-2, 1:-1] | pad[2:, 1:-1] | pad[1:-1, :-2] | pad[1:-1, 2:]
+    new_occ = unknown & k
+    turned = (sub == FREE) & k
+    new_free = unknown & t & ~k & ~nb_pure
+    if write:
+        sub[new_occ | turned] = OCCUPIED
+        sub[new_free] = FREE
+    offset = np.array([r0, c0], dtype=np.int64)
+    return RayUpdate(
+        np.argwhere(new_free) + offset, np.argwhere(new_occ) + offset, np.argwhere(turned) + offset
+    )
+
+
+@numba.njit(cache=True)
+def _traverse_rays(
+    ou: float, ov: float, eu: NDArray[np.float64], ev: NDArray[np.float64], out: NDArray[np.bool_]
+) -> None:  # pragma: no cover - compiled
+    for j in range(eu.shape[0]):
+        traverse_cells(ou, ov, eu[j], ev[j], out)

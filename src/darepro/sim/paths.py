@@ -171,6 +171,7 @@ class PathSearch:
         max_length: float = math.inf,
         stop_mask: NDArray[np.bool_] | None = None,
         region: tuple[int, int, int, int] | None = None,
+        connectivity: int = 8,
     ) -> SearchResult:
         """Run Dijkstra's algorithm from ``source`` over ``passable`` cells.
 
@@ -193,6 +194,10 @@ class PathSearch:
         region : tuple of int, optional
             ``(r0, r1, c0, c1)``: half-open bounds the search may not leave (default: the
             whole grid), which caps its cost.
+        connectivity : int
+            8 (the paper protocol) or 4: only the orthogonal steps, so the search is a
+            breadth-first search with unit steps (the authors' public code), ties still
+            broken by the wall penalty and the settle order.
 
         Returns
         -------
@@ -230,6 +235,7 @@ class PathSearch:
                 self._hk2,
                 self._hk3,
                 NEIGHBOURS_8,
+                8 if connectivity == 8 else 4,
             )
             if n_settled >= 0:
                 break
@@ -338,6 +344,7 @@ def _dijkstra_kernel(
     hk2: NDArray[np.int64],
     hk3: NDArray[np.int64],
     nbr: NDArray[np.int64],
+    n_nbr: int,
 ) -> int:  # pragma: no cover - compiled
     """Return the number of settled cells, or -1 if the heap ran out of room."""
     sqrt2 = math.sqrt(2.0)
@@ -373,7 +380,7 @@ def _dijkstra_kernel(
                 break
         ur = u // w
         uc = u - ur * w
-        for k in range(8):
+        for k in range(n_nbr):
             vr = ur + nbr[k, 0]
             vc = uc + nbr[k, 1]
             if vr < r0 or vr >= r1 or vc < c0 or vc >= c1:

@@ -17,12 +17,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
+
+if TYPE_CHECKING:
+    from darepro.sim.planners.base import PlanningContext
 
 
 @dataclass(frozen=True)
@@ -140,3 +144,29 @@ def _within_range_of_known(
     d = ndimage.distance_transform_edt(unknown)
     inner = d[window.r0 - er0 : window.r1 - er0, window.c0 - ec0 : window.c1 - ec0]
     return np.asarray(inner <= c_p)
+
+
+def prediction_region(ctx: PlanningContext) -> Window:
+    """Cells the oracle predicts at a planning step.
+
+    The local window around the robot (the paper protocol), or the whole grid with
+    ``protocol.prediction_extent = "all"`` (the authors' public code, where the window only
+    bounds DA's set R and the candidate frontiers).
+    """
+    shape = ctx.robot_map.shape
+    if ctx.config.protocol.prediction_extent == "all":
+        return Window(0, shape[0], 0, shape[1])
+    half = window_half_cells(ctx.config.prediction.window_m, ctx.frame.cell_size)
+    return local_window(ctx.robot, shape, half)
+
+
+def predicted_free_cells(ctx: PlanningContext) -> NDArray[np.bool_]:
+    """Known free cells plus the cells predicted free (:func:`prediction_region`), full grid."""
+    m = ctx.robot_map
+    region = prediction_region(ctx)
+    pgrid, _ = predict(
+        m.grid, ctx.services.prediction_world.occupied, region, ctx.config.prediction.c_p_cells
+    )
+    out = m.free.copy()
+    out[region.slices()] |= pgrid == FREE
+    return out

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, UNKNOWN
 from darepro.sim.frontiers import frontier_mask, update_frontiers
-from darepro.sim.mapping import Footprint, integrate
+from darepro.sim.mapping import Footprint, RayUpdate, integrate
 from darepro.sim.paths import clearance, update_penalty, wall_penalty
 
 
@@ -30,17 +30,26 @@ class MapUpdate:
         Cells ``(row, col)`` that turned free / occupied.
     new_unobservable : int
         Unknown cells newly marked unobservable.
+    turned_occupied : ndarray of shape (K, 2), int64, or None
+        Free cells that turned occupied (only the ray-traversal rule does this).
 
     """
 
     new_free: NDArray[np.int64]
     new_occupied: NDArray[np.int64]
     new_unobservable: int
+    turned_occupied: NDArray[np.int64] | None = None
 
     @property
     def n_new_known(self) -> int:
         """Cells that turned from unknown to known."""
         return int(self.new_free.shape[0] + self.new_occupied.shape[0])
+
+    @property
+    def n_changed(self) -> int:
+        """Cells whose state changed (unknown to known, and free to occupied)."""
+        extra = 0 if self.turned_occupied is None else int(self.turned_occupied.shape[0])
+        return self.n_new_known + extra
 
 
 class RobotMap:
@@ -52,6 +61,8 @@ class RobotMap:
         ``(rows, cols)`` of the grid (the world's frame).
     clearance_cap : int
         Clearance cap of the wall penalty, cells (see :mod:`darepro.sim.paths`).
+    frontier_rule : str
+        See :data:`darepro.sim.frontiers.FRONTIER_RULES`.
 
     Attributes
     ----------
@@ -68,7 +79,10 @@ class RobotMap:
 
     """
 
-    def __init__(self, shape: tuple[int, int], clearance_cap: int) -> None:
+    def __init__(
+        self, shape: tuple[int, int], clearance_cap: int, frontier_rule: str = "adjacent8"
+    ) -> None:
+        self.frontier_rule = frontier_rule
         self.grid = np.zeros(shape, dtype=np.uint8)
         self.free = np.zeros(shape, dtype=np.bool_)
         self.unobservable = np.zeros(shape, dtype=np.bool_)
@@ -101,8 +115,28 @@ class RobotMap:
         MapUpdate
 
         """
-        h, w = self.shape
         free_cells, occ_cells = integrate(self.grid, fp)
+        return self._after_scan(free_cells, occ_cells, None, robot)
+
+    def observe_rays(self, upd: RayUpdate, robot: tuple[int, int]) -> MapUpdate:
+        """Update the derived layers after :func:`~darepro.sim.mapping.integrate_rays`.
+
+        ``upd`` has already been written into :attr:`grid`; free cells that turned occupied
+        leave the free layer. Otherwise as :meth:`observe`.
+        """
+        turned = upd.turned_occupied
+        if len(turned):
+            self.free[turned[:, 0], turned[:, 1]] = False
+        return self._after_scan(upd.new_free, upd.new_occupied, turned, robot)
+
+    def _after_scan(
+        self,
+        free_cells: NDArray[np.int64],
+        occ_cells: NDArray[np.int64],
+        turned: NDArray[np.int64] | None,
+        robot: tuple[int, int],
+    ) -> MapUpdate:
+        h, w = self.shape
         self.free[free_cells[:, 0], free_cells[:, 1]] = True
 
         rr, rc = robot
@@ -116,16 +150,25 @@ class RobotMap:
         boxes = [_bbox(np.concatenate([free_cells, occ_cells], axis=0))]
         if n_unobs:
             boxes.append((nr0, nr1, nc0, nc1))
+        free_box = _bbox(free_cells)
+        if turned is not None and len(turned):
+            boxes.append(_bbox(turned))
+            free_box = _union([free_box, _bbox(turned)])
         box = _union(boxes)
         if box is not None:
-            self.n_frontier += update_frontiers(self.frontier, self.grid, self.unobservable, box)
-        free_box = _bbox(free_cells)
+            self.n_frontier += update_frontiers(
+                self.frontier, self.grid, self.unobservable, box, self.frontier_rule
+            )
         if free_box is not None:
             update_penalty(self.penalty, self.grid, free_box, self.clearance_cap)
+        if turned is not None and len(turned):
+            return MapUpdate(free_cells, occ_cells, n_unobs, turned)
         return MapUpdate(free_cells, occ_cells, n_unobs)
 
     def _refresh(self, box: tuple[int, int, int, int], free_changed: bool) -> None:
-        self.n_frontier += update_frontiers(self.frontier, self.grid, self.unobservable, box)
+        self.n_frontier += update_frontiers(
+            self.frontier, self.grid, self.unobservable, box, self.frontier_rule
+        )
         if free_changed:
             update_penalty(self.penalty, self.grid, box, self.clearance_cap)
 
@@ -133,7 +176,8 @@ class RobotMap:
         """Raise ``RuntimeError`` if a derived layer drifted from the grid (used by tests)."""
         if not np.array_equal(self.free, self.grid == FREE):
             raise RuntimeError("free layer out of step with the grid")
-        if not np.array_equal(self.frontier, frontier_mask(self.grid, self.unobservable)):
+        expected = frontier_mask(self.grid, self.unobservable, self.frontier_rule)
+        if not np.array_equal(self.frontier, expected):
             raise RuntimeError("frontier layer out of step with the grid")
         if int(self.frontier.sum()) != self.n_frontier:
             raise RuntimeError("frontier count out of step with the frontier layer")

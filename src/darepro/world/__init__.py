@@ -19,4 +19,5 @@ def load_world(path: str | Path, config: EpisodeConfig, like: World | None = Non
         config.grid,
         config.sensor.max_range_m,
         frame=like.frame if like is not None else None,
+        rasterizer=config.protocol.walls,
     )

@@ -134,8 +134,39 @@ def read_starts(path: str | Path, world: World) -> NDArray[np.int64]:
     return np.array(cells, dtype=np.int64)
 
 
-def start_cells(world: World, map_path: str | Path | None) -> NDArray[np.int64]:
-    """Return the start cells of a map: from its starts file if present, else sampled."""
+def uniform_starts(world: World, n: int = N_STARTS, seed: int = 0) -> NDArray[np.int64]:
+    """Sample ``n`` distinct start cells uniformly at random from the interior (seeded).
+
+    The authors' public code's rule (``protocol.starts = "uniform"``): no minimum distance
+    between starts or from walls. The interior is its largest 8-connected component.
+    """
+    labels = label(world.interior, connectivity=2)
+    if labels.max() == 0:
+        raise StartLocationError(f"{world.walls.name}: the map has no interior to start in")
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    cand_idx = np.flatnonzero((labels == int(np.argmax(sizes))).ravel())
+    if n > cand_idx.size:
+        raise StartLocationError(
+            f"{world.walls.name}: asked for {n} start locations but the interior has only "
+            f"{cand_idx.size} cells"
+        )
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x0A1F]))
+    flat = cand_idx[rng.permutation(cand_idx.size)[:n]]
+    w = world.frame.shape[1]
+    return np.stack([flat // w, flat % w], axis=1).astype(np.int64)
+
+
+def start_cells(
+    world: World, map_path: str | Path | None, rule: str = "farthest_point", seed: int = 0
+) -> NDArray[np.int64]:
+    """Return the start cells of a map: from its starts file if present, else sampled.
+
+    With ``rule="uniform"`` (``protocol.starts``) the starts file is ignored and
+    :func:`uniform_starts` draws them with ``seed``.
+    """
+    if rule == "uniform":
+        return uniform_starts(world, N_STARTS, seed)
     if map_path is not None:
         sp = starts_path_for(map_path)
         if sp.exists():

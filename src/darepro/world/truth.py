@@ -173,7 +173,11 @@ def frame_for(walls: WallMap, grid: GridConfig) -> GridFrame:
 
 
 def build_world(
-    walls: WallMap, grid: GridConfig, reach_m: float, frame: GridFrame | None = None
+    walls: WallMap,
+    grid: GridConfig,
+    reach_m: float,
+    frame: GridFrame | None = None,
+    rasterizer: str = "touch",
 ) -> World:
     """Rasterise ``walls`` into a :class:`World`.
 
@@ -187,11 +191,19 @@ def build_world(
     frame : GridFrame, optional
         Rasterise on this frame instead of the walls' own (prediction environments share
         the frame of the true environment).
+    rasterizer : str
+        ``"touch"`` (:func:`rasterize_segments`, the paper protocol) or ``"line"``
+        (:func:`rasterize_segments_as_lines`, the authors' public code).
 
     """
     if frame is None:
         frame = frame_for(walls, grid)
-    occupied = rasterize_segments(walls.segments, frame)
+    if rasterizer == "touch":
+        occupied = rasterize_segments(walls.segments, frame)
+    elif rasterizer == "line":
+        occupied = rasterize_segments_as_lines(walls.segments, frame)
+    else:
+        raise ValueError(f"unknown wall rasterizer {rasterizer!r}; expected touch or line")
     interior = interior_mask(occupied)
     index = build_segment_index(walls.segments, frame, reach_m)
     occupied.setflags(write=False)
@@ -289,3 +301,89 @@ def _rasterize_kernel(
             r_hi = min(rows - 1, int(math.floor(vhi + e)))
             for r in range(r_lo, r_hi + 1):
                 out[r, c] = True
+
+
+def rasterize_segments_as_lines(
+    segments: NDArray[np.float64], frame: GridFrame
+) -> NDArray[np.bool_]:
+    """Return the cells each segment passes through, drawn as a line of cells.
+
+    The authors' public code draws every wall as a line of grid cells in a frame whose cell
+    centres are the integers, after shifting the walls by half a cell, which is this frame
+    (cell ``(r, c)`` spans ``[c, c + 1] x [r, r + 1]`` in cell units). The line visits the
+    cell of its first end point and then, crossing one grid line at a time, every cell the
+    segment enters (:func:`traverse_cells`): unlike :func:`rasterize_segments`, a wall
+    lying exactly on a grid line marks the cells on one side only (the upper or right one),
+    and a wall through a grid corner marks three of the four cells there, not four.
+
+    Examples
+    --------
+    >>> f = GridFrame((0.0, 0.0), 1.0, (2, 3))
+    >>> rasterize_segments_as_lines(np.array([[1.0, 0.2, 1.0, 0.8]]), f).astype(int).tolist()
+    [[0, 1, 0], [0, 0, 0]]
+
+    """
+    out = np.zeros(frame.shape, dtype=np.bool_)
+    seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
+    ox, oy = frame.origin_xy
+    s = frame.cell_size
+    for k in range(seg.shape[0]):
+        traverse_cells(
+            (seg[k, 0] - ox) / s,
+            (seg[k, 1] - oy) / s,
+            (seg[k, 2] - ox) / s,
+            (seg[k, 3] - oy) / s,
+            out,
+        )
+    return out
+
+
+@numba.njit(cache=True)
+def traverse_cells(
+    u0: float, v0: float, u1: float, v1: float, out: NDArray[np.bool_]
+) -> None:  # pragma: no cover - compiled
+    """Set in ``out`` the cells a segment passes through (cell units, column u, row v).
+
+    Grid traversal (Amanatides and Woo): start in the cell containing ``(u0, v0)``; step
+    into the next cell across whichever grid line the segment meets first (the vertical one
+    on a tie), up to the cell containing ``(u1, v1)``. Cells outside ``out`` are skipped.
+    """
+    rows, cols = out.shape
+    c = int(math.floor(u0))
+    r = int(math.floor(v0))
+    c_end = int(math.floor(u1))
+    r_end = int(math.floor(v1))
+    du = u1 - u0
+    dv = v1 - v0
+    step_c = 1 if du > 0 else -1
+    step_r = 1 if dv > 0 else -1
+    if du != 0.0:
+        nxt_u = c + 1.0 if du > 0 else float(c)
+        t_u = (nxt_u - u0) / du
+        dt_u = abs(1.0 / du)
+    else:
+        t_u = math.inf
+        dt_u = math.inf
+    if dv != 0.0:
+        nxt_v = r + 1.0 if dv > 0 else float(r)
+        t_v = (nxt_v - v0) / dv
+        dt_v = abs(1.0 / dv)
+    else:
+        t_v = math.inf
+        dt_v = math.inf
+    n_max = abs(c_end - c) + abs(r_end - r) + 1
+    for _ in range(n_max):
+        if 0 <= r < rows and 0 <= c < cols:
+            out[r, c] = True
+        if r == r_end and c == c_end:
+            break
+        if t_u <= t_v:
+            if t_u > 1.0:
+                break
+            c += step_c
+            t_u += dt_u
+        else:
+            if t_v > 1.0:
+                break
+            r += step_r
+            t_v += dt_v

@@ -109,6 +109,51 @@ class PlanningContext:
         """The shared Dijkstra work arrays."""
         return self.services.search
 
+    @property
+    def passable(self) -> NDArray[np.bool_]:
+        """Cells the robot's paths may use.
+
+        Known free cells (the paper protocol), or known and predicted free cells
+        (``protocol.path_map = "predicted"``, for every planner).
+        """
+        if self.config.protocol.path_map == "known":
+            return self.robot_map.free
+        if "passable" not in self._cache:
+            from darepro.sim.predictions import predicted_free_cells
+
+            self._cache["passable"] = predicted_free_cells(self)
+        return self._cache["passable"]
+
+    @property
+    def frontier(self) -> NDArray[np.bool_]:
+        """Frontier cells the planners may choose as goals.
+
+        All frontier cells in the paper protocol. ``protocol.frontier_min_distance_cells``
+        drops those nearer than that (path length from the robot), and the robot's own
+        cell is never a goal (it can be a frontier only off a cell centre, under
+        line-of-sight motion).
+        """
+        m = self.robot_map
+        min_d = self.config.protocol.frontier_min_distance_cells
+        if min_d <= 0.0 and not m.frontier[self.robot]:
+            return m.frontier
+        if "frontier" not in self._cache:
+            out = m.frontier.copy()
+            out[self.robot] = False
+            if min_d > 0.0:
+                near = self.search.search(
+                    self.robot,
+                    self.passable,
+                    m.penalty,
+                    m.frontier,
+                    max_length=math.nextafter(min_d, -math.inf),
+                    connectivity=self.config.protocol.connectivity,
+                )
+                f = near.targets_found
+                out.ravel()[f] = False
+            self._cache["frontier"] = out
+        return self._cache["frontier"]
+
     def search_from_robot(
         self,
         targets: NDArray[np.bool_] | None = None,
@@ -135,16 +180,17 @@ class PlanningContext:
 
         """
         m = self.robot_map
-        tgt = m.frontier if targets is None else targets
+        tgt = self.frontier if targets is None else targets
         return self.search.search(
             self.robot,
-            m.free,
+            self.passable,
             m.penalty,
             tgt,
             stop_after=stop_after,
             max_length=max_length,
             stop_mask=stop_mask,
             region=region,
+            connectivity=self.config.protocol.connectivity,
         )
 
     def decision_to(
@@ -210,4 +256,11 @@ def check_decision(decision: Decision, ctx: PlanningContext, planner: str) -> No
         & (path[:, 1] < m.shape[1])
     )
     if not inside.all() or np.any(m.grid[path[:, 0], path[:, 1]] != FREE):
-        raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")
+        if ctx.config.protocol.path_map == "known" or not inside.all():
+            raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")
+        if not ctx.passable[path[:, 0], path[:, 1]].all():
+            raise PlannerContractError(
+                f"planner {planner!r}: path leaves the known and predicted free cells"
+            )
+    if ctx.config.protocol.connectivity == 4 and np.any(steps.sum(axis=1) != 1):
+        raise PlannerContractError(f"planner {planner!r}: path is not 4-connected")

@@ -18,6 +18,7 @@ from darepro.sim.planners.local import (
     passable_window,
     prediction_patch,
 )
+from darepro.sim.predictions import Window, predicted_free_cells
 
 _BOUND_SLACK = 1e-9
 """Relative widening of the farness upper bounds, so float rounding never prunes the best."""
@@ -53,10 +54,17 @@ def distance_advantage(ctx: PlanningContext) -> Decision | None:
     s = ctx.frame.cell_size
     width = ctx.frame.shape[1]
     win = view.window
-    graph = WindowGraph(passable_window(view))
-    robot_w = (ctx.robot[0] - win.r0, ctx.robot[1] - win.c0)
+    conn = ctx.config.protocol.connectivity
+    if ctx.config.protocol.prediction_extent == "all":
+        # The whole grid is predicted: distances may leave the window, R stays inside it.
+        graph: WindowGraph = _RestrictedGraph(predicted_free_cells(ctx), win, conn)
+        origin = (0, 0)
+    else:
+        graph = WindowGraph(passable_window(view), conn)
+        origin = (win.r0, win.c0)
+    robot_w = (ctx.robot[0] - origin[0], ctx.robot[1] - origin[1])
     reach, reach_total, n_reach = graph.distances(robot_w)
-    cw = view.to_window(view.candidates, width)
+    cw = view.to_window(view.candidates, width) + np.array([win.r0 - origin[0], win.c0 - origin[1]])
     in_r = np.isfinite(reach[cw[:, 0], cw[:, 1]]) if len(cw) else np.zeros(0, bool)
     if not in_r.any():
         return nearest_outside(ctx, view, info={"reachable_cells": float(n_reach)})
@@ -253,3 +261,22 @@ def advantage_field(ctx: PlanningContext) -> tuple[LocalView, NDArray[np.float64
             _, total, count = graph.distances((r, c))
             field[r, c] = (total / count - d) * s
     return view, field
+
+
+class _RestrictedGraph(WindowGraph):
+    """Distances over the whole predicted grid, averaged over the window's cells only.
+
+    ``distances`` returns the full-grid field with ``inf`` outside the window, and the sum
+    and count over the reachable window cells, so ``total / count`` is the mean over R.
+    """
+
+    def __init__(self, passable: NDArray[np.bool_], window: Window, connectivity: int) -> None:
+        super().__init__(passable, connectivity)
+        self._inside = np.zeros(passable.shape, dtype=np.bool_)
+        self._inside[window.slices()] = True
+
+    def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
+        dist, _, _ = super().distances(source)
+        keep = self._inside & np.isfinite(dist)
+        out = np.where(keep, dist, np.inf)
+        return out, float(out[keep].sum()), int(keep.sum())

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -96,7 +95,7 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         goals = np.concatenate([[view.nearest], goals])
     gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
     d = view.search.length(goals)
-    scores = params.lambda_m * np.log(np.maximum(gains, 1)) - d * s
+    scores = _utility(ctx, params.lambda_m, gains, d * s)
     nearest_global = view.nearest if view.nearest_is_global else None
     order = _preference(goals, scores, nearest_global)
     if not view.nearest_is_global:
@@ -106,7 +105,7 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         nearest = int(res.targets_found[0])
         g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
         d_n = float(res.length(nearest))
-        score_n = params.lambda_m * math.log(max(g_n, 1)) - d_n * s
+        score_n = float(_utility(ctx, params.lambda_m, np.array([g_n]), np.array([d_n * s]))[0])
         if best_local is None or score_n >= scores[best_local]:
             return _decision(
                 ctx, view, res, nearest, score_n, g_n, d_n, goals, scores, fallback=True
@@ -130,6 +129,15 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         scores,
         fallback=bool(outside),
     )
+
+
+def _utility(
+    ctx: PlanningContext, lam: float, gains: NDArray[np.int64], d_m: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``lambda ln max(G, 1) - d`` (the paper protocol) or ``lambda ln(1 + G) - d``."""
+    if ctx.config.protocol.ig_score == "log1p":
+        return np.asarray(lam * np.log1p(gains) - d_m, dtype=np.float64)
+    return np.asarray(lam * np.log(np.maximum(gains, 1)) - d_m, dtype=np.float64)
 
 
 def _preference(
@@ -208,8 +216,20 @@ def gains_along_paths(
     m = ctx.robot_map
     h, w = m.shape
     p = cache.radius
-    nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
-    depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
+    at_goal = ctx.config.protocol.ig_gain_at == "goal"
+    if at_goal and params.gain == "true" and ctx.config.protocol.mapping == "ray_traversal":
+        return ray_gains_at(ctx, goals)
+    if at_goal:
+        # One scan at the goal only: every goal is its own branch below the source.
+        k = len(goals)
+        nodes = np.concatenate([[res.source], goals]).astype(np.int64)
+        parent = np.concatenate([[-1], np.zeros(k, np.int64)]).astype(np.int64)
+        is_goal = np.concatenate([[False], np.ones(k, np.bool_)])
+        goal_node = np.arange(1, k + 1, dtype=np.int64)
+        depth = np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64)
+    else:
+        nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
+        depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
     rr, cc = nodes // w, nodes % w
     use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
     r0, r1 = max(0, int(rr.min()) - p), min(h, int(rr.max()) + p + 1)
@@ -226,3 +246,37 @@ def gains_along_paths(
         parent, depth, is_goal, use, rr - r0, cc - c0, fps, unknown, params.path_stride
     )
     return out[goal_node]
+
+
+def ray_gains_at(ctx: PlanningContext, goals: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Cells a true scan at each goal cell would change under the ray-traversal rule.
+
+    The authors' public code's information gain: a thin-ray scan from the goal's centre
+    against the true walls, integrated into a copy of the robot's map by
+    :func:`~darepro.sim.mapping.integrate_rays`, counting every changed cell. Each
+    viewpoint's rays are traversed once per episode and cached.
+    """
+    from darepro.sim.lidar import thin_scan
+    from darepro.sim.mapping import apply_ray_patch, ray_traversal_patch
+
+    store = ctx.services.cache.setdefault("ig_ray_patches", {})
+    frame = ctx.frame
+    w = frame.shape[1]
+    grid = ctx.robot_map.grid
+    out = np.zeros(len(goals), dtype=np.int64)
+    for i, g in enumerate(goals.tolist()):
+        patch = store.get(g)
+        if patch is None:
+            cell = (g // w, g % w)
+            sc = thin_scan(
+                ctx.services.world.index,
+                frame.center_of(cell),
+                ctx.services.theta0,
+                ctx.config.sensor,
+            )
+            patch = ray_traversal_patch(sc, frame)
+            store[g] = patch
+        traversed, hit, row0, col0 = patch
+        upd = apply_ray_patch(grid, traversed, hit, row0, col0, write=False)
+        out[i] = len(upd.new_free) + len(upd.new_occupied) + len(upd.turned_occupied)
+    return out

@@ -83,7 +83,7 @@ def local_view(ctx: PlanningContext) -> LocalView:
         m.grid, ctx.services.prediction_world.occupied, win, cfg.prediction.c_p_cells
     )
     in_window = np.zeros(m.shape, dtype=np.bool_)
-    in_window[win.slices()] = m.frontier[win.slices()]
+    in_window[win.slices()] = ctx.frontier[win.slices()]
     n_window = int(in_window.sum())
     if n_window:
         res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
