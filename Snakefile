@@ -34,6 +34,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/maps.smk"
 include: "workflow/rules/episodes.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/ablation.smk"
 
 
 # Besides the report, the target names every episode and the Fig. 2 state: results/ holds

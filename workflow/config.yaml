@@ -12,6 +12,10 @@ seed: 0                     # episode seed (first lidar ray angle), the same for
 
 lambda_default: 4.0         # IG gain affinity of Table I, Fig. 4, Fig. 5, Table II (README)
 
+ablation:                   # protocol ablation, its own target: snakemake --cores 2 ablation
+  envs: [office]
+  starts: 10
+
 record:                     # one Rerun recording per episode
   enabled: true
   grid_every: 16            # log every 16th occupancy-grid change

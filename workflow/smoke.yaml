@@ -10,3 +10,4 @@ fig5: {env: maze, c_p: [0, 5, inf]}
 table2: {env: maze, clutter_seed: 0}
 fig2: {env: maze, start: 0, step: 30}
 stats: {bootstrap_samples: 1000, bootstrap_seed: 0}
+ablation: {envs: [maze], starts: 2}

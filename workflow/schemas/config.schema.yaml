@@ -29,6 +29,17 @@ properties:
     minimum: 0
   lambda_default:
     type: number
+  ablation:
+    type: object
+    additionalProperties: false
+    description: protocol ablation (workflow/rules/ablation.smk, its own target)
+    properties:
+      envs:
+        type: array
+        items: {type: string}
+        minItems: 1
+      starts: {type: integer, minimum: 1, maximum: 10}
+    required: [envs, starts]
   record:
     type: object
     additionalProperties: false

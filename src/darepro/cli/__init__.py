@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 from darepro import __version__
 from darepro.cli import (
+    ablation,
     aggregate,
     check,
     episode,
@@ -45,6 +46,7 @@ COMMANDS = [
     make_figure,
     report,
     check,
+    ablation,
 ]
 
 

@@ -1,0 +1,454 @@
+"""The protocol ablation: what each difference of the authors' public code does to d_T.
+
+Nine *switches* (:data:`SWITCHES`) take darepro's simulator from the paper protocol to the
+protocol of the authors' public re-implementation (``protocols/public_code.yaml``). The
+ablation runs NF, DA and IG over the start locations for
+
+* ``paper``: the paper protocol; ``public``: every switch on;
+* ``paper+S``: the paper protocol with switch ``S`` alone on (departs from ``paper``);
+* ``public-S``: the public protocol with ``S`` alone off (departs from ``public``).
+
+A switch that cannot change a planner's episodes is not run for it: the IG switch (score
+form, gain location, lambda, gain estimator) for NF and DA, and the prediction extent for
+NF while its paths use the known map only (NF reads predictions through its paths alone).
+Those rows reuse the episodes of the same effective protocol (:func:`signature`).
+
+The table (:func:`ablation_table`) has, per row and planner, d_T mean (sample std), the
+ratio to NF under the same row, the difference to the row it departs from with a 95%
+bootstrap interval (paired by start; unpaired when the start locations differ, that is for
+the starts switch), the paper's claim DA < NF < IG checked on the row's means, and the
+Fig. 4 frontier-peak ratio NF / DA.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from darepro.analysis.curves import distance_grid, peak_mean_frontier, read_curve
+from darepro.analysis.stats import compare, mean_std, paired_differences
+from darepro.errors import DareproError
+
+PLANNERS = ("nf", "da", "ig")
+
+
+@dataclass(frozen=True)
+class Switch:
+    """One difference between the paper protocol and the public code's.
+
+    Attributes
+    ----------
+    key : str
+        Short name (paths, row names).
+    label : str
+        What it does, for tables and figures.
+    paper, public : mapping of str to value
+        Dotted config keys (``darepro episode --set``) and their values in each protocol.
+    only : tuple of str or None
+        Planners it can affect (None: all).
+
+    """
+
+    key: str
+    label: str
+    paper: Mapping[str, Any]
+    public: Mapping[str, Any]
+    only: tuple[str, ...] | None = None
+
+
+SWITCHES: tuple[Switch, ...] = (
+    Switch("rays", "360 rays instead of 720", {"sensor.n_rays": 720}, {"sensor.n_rays": 360}),
+    Switch(
+        "mapping",
+        "ray-traversal mapping",
+        {"protocol.mapping": "certified"},
+        {"protocol.mapping": "ray_traversal"},
+    ),
+    Switch(
+        "walls", "walls as lines of cells", {"protocol.walls": "touch"}, {"protocol.walls": "line"}
+    ),
+    Switch(
+        "motion",
+        "4-connected BFS + line of sight",
+        {"protocol.connectivity": 8, "protocol.motion": "cells"},
+        {"protocol.connectivity": 4, "protocol.motion": "line_of_sight"},
+    ),
+    Switch(
+        "paths",
+        "paths through the predicted map",
+        {"protocol.path_map": "known"},
+        {"protocol.path_map": "predicted"},
+    ),
+    Switch(
+        "extent",
+        "every unknown cell predicted",
+        {"protocol.prediction_extent": "window"},
+        {"protocol.prediction_extent": "all"},
+    ),
+    Switch(
+        "frontiers",
+        "4-adjacent decimated frontiers",
+        {"protocol.frontiers": "adjacent8", "protocol.frontier_min_distance_cells": 0.0},
+        {"protocol.frontiers": "adjacent4_decimated", "protocol.frontier_min_distance_cells": 1.0},
+    ),
+    Switch(
+        "ig",
+        "IG: lambda ln(1+G) at the goal, true gain, lambda 0.75 m",
+        {
+            "protocol.ig_score": "log_max1",
+            "protocol.ig_gain_at": "path",
+            "planner.params.lambda_m": 4.0,
+            "planner.params.gain": "naive",
+        },
+        {
+            "protocol.ig_score": "log1p",
+            "protocol.ig_gain_at": "goal",
+            "planner.params.lambda_m": 0.75,
+            "planner.params.gain": "true",
+        },
+        only=("ig",),
+    ),
+    Switch(
+        "starts",
+        "uniform random starts",
+        {"protocol.starts": "farthest_point", "protocol.starts_seed": 0},
+        {"protocol.starts": "uniform", "protocol.starts_seed": 42},
+    ),
+)
+KEYS = tuple(s.key for s in SWITCHES)
+BY_KEY = {s.key: s for s in SWITCHES}
+
+
+@dataclass(frozen=True)
+class Row:
+    """One protocol of the ablation.
+
+    Attributes
+    ----------
+    name : str
+        ``paper``, ``public``, ``paper+KEY`` or ``public-KEY``.
+    on : frozenset of str
+        Switches on.
+    departs_from : str or None
+        The row it differs from by one switch (None for ``paper``; ``paper`` for ``public``).
+    switch : str or None
+        That switch (None for ``paper`` and ``public``).
+
+    """
+
+    name: str
+    on: frozenset[str]
+    departs_from: str | None
+    switch: str | None
+
+
+def rows() -> list[Row]:
+    """Every row of the ablation, in table order."""
+    every = frozenset(KEYS)
+    out = [Row("paper", frozenset(), None, None), Row("public", every, "paper", None)]
+    out += [Row(f"paper+{k}", frozenset({k}), "paper", k) for k in KEYS]
+    out += [Row(f"public-{k}", every - {k}, "public", k) for k in KEYS]
+    return out
+
+
+def row_by_name(name: str) -> Row:
+    """Return the row called ``name``."""
+    for r in rows():
+        if r.name == name:
+            return r
+    raise DareproError(f"ablation: no row named {name!r}")
+
+
+def effective(on: Iterable[str], planner: str) -> frozenset[str]:
+    """Return the switches of ``on`` that can change ``planner``'s episodes (module doc)."""
+    eff = {k for k in on if BY_KEY[k].only is None or planner in (BY_KEY[k].only or ())}
+    if planner == "nf" and "paths" not in eff:
+        eff.discard("extent")
+    return frozenset(eff)
+
+
+def signature(on: Iterable[str], planner: str) -> str:
+    """Directory name of a protocol for ``planner``: its effective switches, or ``paper``."""
+    eff = effective(on, planner)
+    return "-".join(k for k in KEYS if k in eff) or "paper"
+
+
+def parse_signature(sig: str) -> frozenset[str]:
+    """Inverse of :func:`signature` (``paper`` is the empty set)."""
+    if sig == "paper":
+        return frozenset()
+    keys = sig.split("-")
+    bad = [k for k in keys if k not in BY_KEY]
+    if bad:
+        raise DareproError(f"ablation: unknown switch {bad[0]!r} in {sig!r}; expected {KEYS}")
+    return frozenset(keys)
+
+
+def settings(on: Iterable[str], planner: str) -> list[str]:
+    """``--set KEY=VALUE`` assignments of a protocol for ``planner``, every switch explicit."""
+    on = frozenset(on)
+    out = []
+    for s in SWITCHES:
+        values = s.public if s.key in on else s.paper
+        for key, value in values.items():
+            if key.startswith("planner.") and planner != "ig":
+                continue
+            out.append(f"{key}={json.dumps(value) if isinstance(value, str) else value}")
+    return out
+
+
+def episode_args(
+    env_map: str, planner: str, sig: str, starts: Sequence[int], out: str
+) -> list[str]:
+    """Arguments of ``darepro episode`` for one job: every start of one protocol and planner."""
+    args = [
+        "--map",
+        env_map,
+        "--planner",
+        planner,
+        "--start",
+        ",".join(map(str, starts)),
+        "--seed",
+        "0",
+        "--out",
+        out,
+    ]
+    for a in settings(parse_signature(sig), planner):
+        args += ["--set", a]
+    return args
+
+
+def jobs(envs: Sequence[str]) -> list[tuple[str, str, str]]:
+    """Every distinct (env, planner, signature) the ablation needs."""
+    seen: dict[tuple[str, str, str], None] = {}
+    for env in envs:
+        for r in rows():
+            for p in PLANNERS:
+                seen[(env, p, signature(r.on, p))] = None
+    return list(seen)
+
+
+# --------------------------------------------------------------------------------------
+# The table
+
+
+def _read_runs(root: Path, env: str, planner: str, sig: str, starts: int) -> pd.DataFrame:
+    recs = []
+    for k in range(starts):
+        path = root / env / planner / sig / f"s{k}" / "result.json"
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise DareproError(f"{path}: cannot read the ablation episode ({exc})") from exc
+        recs.append(
+            {
+                "start": k,
+                "d_T_m": float(doc["d_T_m"]),
+                "finished": doc["termination"] == "no_reachable_frontier",
+                "start_cell": tuple(doc.get("start", {}).get("cell", ())),
+                "result": str(path),
+            }
+        )
+    return pd.DataFrame.from_records(recs)
+
+
+def _unpaired_ci(a: np.ndarray, b: np.ndarray, samples: int, seed: int) -> tuple[float, float]:
+    rng = np.random.default_rng(seed)
+    ma = a[rng.integers(0, a.size, size=(samples, a.size))].mean(axis=1)
+    mb = b[rng.integers(0, b.size, size=(samples, b.size))].mean(axis=1)
+    low, high = np.percentile(ma - mb, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def ablation_table(
+    episodes_root: str | Path,
+    env: str,
+    starts: int,
+    samples: int = 10000,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Return the ablation table of one environment, one line per (row, planner).
+
+    Columns: ``row``, ``switch``, ``departs_from``, ``planner``, ``n``, ``unfinished``,
+    ``mean_m``, ``std_m``, ``ratio_nf``, ``delta_m``, ``ci_low_m``, ``ci_high_m``,
+    ``paired``, ``claims`` (DA < NF < IG on this row's means, repeated on its lines),
+    ``peak_ratio_nf_da`` (Fig. 4: peak of NF's mean frontier curve over DA's).
+    """
+    root = Path(episodes_root)
+    runs = {
+        (r.name, p): _read_runs(root, env, p, signature(r.on, p), starts)
+        for r in rows()
+        for p in PLANNERS
+    }
+    lines = []
+    for r in rows():
+        means = {p: mean_std(runs[(r.name, p)]["d_T_m"])[0] for p in PLANNERS}
+        claims = means["da"] < means["nf"] < means["ig"]
+        nf_da = [read_curve(f) for p in ("nf", "da") for f in runs[(r.name, p)]["result"]]
+        grid = distance_grid(nf_da)
+        nf_c = [read_curve(f) for f in runs[(r.name, "nf")]["result"]]
+        da_c = [read_curve(f) for f in runs[(r.name, "da")]["result"]]
+        peak = peak_mean_frontier(nf_c, grid) / peak_mean_frontier(da_c, grid)
+        for p in PLANNERS:
+            cur = runs[(r.name, p)]
+            mean, std = mean_std(cur["d_T_m"])
+            delta = low = high = math.nan
+            paired = True
+            if r.departs_from is not None:
+                ref = runs[(r.departs_from, p)]
+                paired = list(cur["start_cell"]) == list(ref["start_cell"])
+                if paired:
+                    c = compare(paired_differences(cur, ref), samples, seed)
+                    delta, low, high = c.mean, c.ci_low, c.ci_high
+                else:
+                    a = cur["d_T_m"].to_numpy(float)
+                    b = ref["d_T_m"].to_numpy(float)
+                    delta = float(a.mean() - b.mean())
+                    low, high = _unpaired_ci(a, b, samples, seed)
+            lines.append(
+                {
+                    "env": env,
+                    "row": r.name,
+                    "switch": r.switch or "",
+                    "departs_from": r.departs_from or "",
+                    "planner": p,
+                    "n": len(cur),
+                    "unfinished": int((~cur["finished"]).sum()),
+                    "mean_m": mean,
+                    "std_m": std,
+                    "ratio_nf": mean / means["nf"],
+                    "delta_m": delta,
+                    "ci_low_m": low,
+                    "ci_high_m": high,
+                    "paired": paired,
+                    "claims": bool(claims),
+                    "peak_ratio_nf_da": peak,
+                }
+            )
+    return pd.DataFrame.from_records(lines)
+
+
+def _fmt(v: float, digits: int = 1) -> str:
+    return "" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def table_markdown(table: pd.DataFrame) -> str:
+    """Return the ablation table as Markdown: one line per row, NF / DA / IG side by side."""
+    head = (
+        "| row | switch | NF d_T (m) | DA d_T (m) | IG d_T (m) | DA/NF | IG/NF "
+        "| Δ NF vs base [95% CI] | Δ DA | Δ IG | DA < NF < IG | frontier peak NF/DA |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    )
+    out = [head]
+    for (_env, name), g in table.groupby(["env", "row"], sort=False):
+        by = {r["planner"]: r for _, r in g.iterrows()}
+        first = by["nf"]
+        label = BY_KEY[first["switch"]].label if first["switch"] else ""
+        base = f" vs {first['departs_from']}" if first["departs_from"] else ""
+        out.append(
+            f"| {name} | {label}{base} | {_cell(by['nf'])} | {_cell(by['da'])} "
+            f"| {_cell(by['ig'])} | {_fmt(by['da']['ratio_nf'], 3)} "
+            f"| {_fmt(by['ig']['ratio_nf'], 3)} "
+            f"| {_delta(by['nf'])} | {_delta(by['da'])} | {_delta(by['ig'])} "
+            f"| {'PASS' if first['claims'] else 'FAIL'} | {_fmt(first['peak_ratio_nf_da'], 2)} |\n"
+        )
+    return "".join(out)
+
+
+def _cell(r: pd.Series) -> str:
+    mark = f" †{r['unfinished']}" if r["unfinished"] else ""
+    return f"{_fmt(r['mean_m'])} ({_fmt(r['std_m'])}){mark}"
+
+
+def _delta(r: pd.Series) -> str:
+    if not r["departs_from"]:
+        return ""
+    star = "" if r["paired"] else " (unpaired)"
+    return f"{_fmt(r['delta_m'])} [{_fmt(r['ci_low_m'])}, {_fmt(r['ci_high_m'])}]{star}"
+
+
+def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
+    """One dot (with its 95% interval) per switch and planner: Δ d_T against the base row.
+
+    Left: the paper protocol with one switch on; right: the public protocol with one off.
+    Writes ``out`` and the same figure as PDF beside it.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"nf": "#4c72b0", "da": "#55a868", "ig": "#c44e52"}
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True)
+    for ax, base in zip(axes, ("paper", "public"), strict=True):
+        sub = table[(table["departs_from"] == base) & (table["switch"] != "")]
+        for i, key in enumerate(KEYS):
+            for j, p in enumerate(PLANNERS):
+                r = sub[(sub["switch"] == key) & (sub["planner"] == p)]
+                if r.empty:
+                    continue
+                r0 = r.iloc[0]
+                y = i + (j - 1) * 0.22
+                err = [[r0["delta_m"] - r0["ci_low_m"]], [r0["ci_high_m"] - r0["delta_m"]]]
+                ax.errorbar(
+                    r0["delta_m"],
+                    y,
+                    xerr=err,
+                    fmt="o",
+                    color=colours[p],
+                    ms=4,
+                    capsize=2,
+                    label=p.upper() if i == 0 else None,
+                )
+        ax.axvline(0.0, color="0.6", lw=0.8)
+        sign = "+" if base == "paper" else "−"
+        ax.set_title(f"{base} protocol {sign} one switch")
+        ax.set_xlabel(f"Δ d_T against the {base} protocol (m)")
+        ax.grid(axis="x", alpha=0.3)
+    axes[0].set_yticks(range(len(KEYS)), [BY_KEY[k].label for k in KEYS], fontsize=8)
+    axes[0].invert_yaxis()
+    axes[0].legend(loc="lower right", fontsize=8)
+    env = ", ".join(sorted(set(table["env"])))
+    fig.suptitle(f"Protocol ablation ({env}): effect of each switch on d_T, 95% intervals")
+    fig.tight_layout()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=150)
+    fig.savefig(out.with_suffix(".pdf"))
+    plt.close(fig)
+
+
+def report_section(table: pd.DataFrame, figure: str) -> str:
+    """Return the ablation's Markdown section (``results/ABLATION.md``)."""
+    lines = ["## Protocol ablation: the paper's protocol against the authors' public code's\n"]
+    lines.append(
+        "\nEach row is a protocol: `paper`, `public` (protocols/public_code.yaml) and each "
+        "single switch on (`paper+S`) or off (`public-S`). Δ: the row's d_T minus the d_T of "
+        "the protocol it departs from, per start (95% bootstrap interval). *DA < NF < IG*: "
+        "the paper's ordering of the means, checked under every row.\n\n"
+    )
+    for env, g in table.groupby("env", sort=False):
+        lines.append(f"### {env}\n\n")
+        lines.append(table_markdown(g))
+        fails = sorted(set(g.loc[~g["claims"].astype(bool), "row"]))
+        lines.append(
+            f"\nClaims DA < NF < IG: {len(set(g['row'])) - len(fails)} of {len(set(g['row']))} "
+            f"rows pass{'; fail: ' + ', '.join(fails) if fails else ''}.\n"
+        )
+        nf = g[(g["planner"] == "nf") & (g["departs_from"] == "paper") & (g["switch"] != "")]
+        if not nf.empty:
+            top = nf.loc[nf["delta_m"].abs().idxmax()]
+            lines.append(
+                f"\nThe single switch that moves NF's d_T the most from the paper protocol: "
+                f"**{top['switch']}** ({BY_KEY[top['switch']].label}), "
+                f"{top['delta_m']:+.1f} m.\n\n"
+            )
+    lines.append(f"![protocol ablation]({figure})\n")
+    return "".join(lines)

@@ -1,0 +1,174 @@
+"""The protocol ablation: its rows, their configurations, and its table on synthetic runs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from darepro.analysis.ablation import (
+    KEYS,
+    PLANNERS,
+    ablation_figure,
+    ablation_table,
+    episode_args,
+    jobs,
+    parse_signature,
+    report_section,
+    rows,
+    settings,
+    signature,
+    table_markdown,
+)
+from darepro.cli.episode import apply_sets
+from darepro.config import EpisodeConfig, PlannerConfig, load_episode_config
+from darepro.sim.planners import planner_params_type
+
+PUBLIC = Path(__file__).resolve().parents[1] / "protocols" / "public_code.yaml"
+
+
+def _base(planner: str) -> EpisodeConfig:
+    params = planner_params_type(planner)
+    return EpisodeConfig(planner=PlannerConfig(planner, params() if params else None))
+
+
+@pytest.mark.parametrize("planner", PLANNERS)
+def test_no_switch_is_the_paper_protocol_and_all_switches_the_public_profile(planner):
+    assert apply_sets(_base(planner), settings(frozenset(), planner)) == _base(planner)
+    public = apply_sets(_base(planner), settings(frozenset(KEYS), planner))
+    profile = load_episode_config(PUBLIC, planner={"name": planner})
+    if planner != "ig":
+        assert public == profile
+    else:
+        assert public.protocol == profile.protocol and public.sensor == profile.sensor
+        assert public.planner.params.lambda_m == profile.planner.params.lambda_m
+        assert public.planner.params.gain == profile.planner.params.gain
+
+
+def test_rows_depart_by_one_switch():
+    rs = rows()
+    by = {r.name: r for r in rs}
+    assert len(rs) == 2 + 2 * len(KEYS)
+    for r in rs:
+        if r.switch is not None:
+            assert r.on ^ by[r.departs_from].on == {r.switch}
+
+
+def test_signatures_share_episodes_only_where_a_switch_cannot_matter():
+    assert signature({"ig"}, "nf") == signature(set(), "nf") == "paper"
+    assert signature({"ig"}, "ig") == "ig"
+    assert signature({"extent"}, "nf") == "paper"  # NF sees predictions only via its paths
+    assert signature({"extent", "paths"}, "nf") == "paths-extent"
+    assert signature({"extent"}, "da") == "extent"
+    for sig in ("paper", "rays-mapping", "ig"):
+        assert signature(parse_signature(sig), "ig") == sig
+    envs_jobs = jobs(["maze"])
+    assert len(envs_jobs) == len(set(envs_jobs))
+    assert len(envs_jobs) < len(rows()) * len(PLANNERS)
+
+
+def test_episode_args_run_every_start_with_explicit_settings():
+    args = episode_args("maps/maze.csv", "da", "mapping", [0, 1], "out/s{start}")
+    assert args[args.index("--start") + 1] == "0,1"
+    sets = [args[i + 1] for i, a in enumerate(args) if a == "--set"]
+    assert 'protocol.mapping="ray_traversal"' in sets
+    assert 'protocol.walls="touch"' in sets
+    assert not any(s.startswith("planner.") for s in sets)
+
+
+def _fake_runs(root: Path, env: str, starts: int) -> None:
+    """Synthetic result files: d_T depends on planner and on the switches on."""
+    rng = np.random.default_rng(0)
+    base = {"nf": 1000.0, "da": 800.0, "ig": 1200.0}
+    for _env, planner, sig in jobs([env]):
+        on = parse_signature(sig)
+        for k in range(starts):
+            d = base[planner] + 50.0 * ("mapping" in on) + 10.0 * k + rng.normal(0, 1)
+            peak = {"nf": 40.0, "da": 20.0, "ig": 30.0}[planner]
+            cell = [k + (100 if "starts" in on else 0), 5]
+            doc = {
+                "d_T_m": d,
+                "termination": "no_reachable_frontier",
+                "start": {"cell": cell},
+                "curves": {
+                    "distance_m": [0.0, d / 2, d],
+                    "coverage_m2": [0.0, 5.0, 10.0],
+                    "frontier_cells": [1.0, peak, 0.0],
+                },
+            }
+            p = root / env / planner / sig / f"s{k}" / "result.json"
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_text(json.dumps(doc))
+
+
+def test_ablation_table_on_synthetic_runs(tmp_path):
+    _fake_runs(tmp_path, "maze", 3)
+    t = ablation_table(tmp_path, "maze", 3, samples=200, seed=0)
+    assert len(t) == len(rows()) * 3
+    mapping = t[(t["row"] == "paper+mapping") & (t["planner"] == "nf")].iloc[0]
+    assert mapping["delta_m"] == pytest.approx(50.0, abs=3.0)
+    assert mapping["ci_low_m"] <= mapping["delta_m"] <= mapping["ci_high_m"]
+    assert mapping["paired"]
+    starts = t[(t["row"] == "paper+starts") & (t["planner"] == "nf")].iloc[0]
+    assert not starts["paired"]
+    assert t["claims"].all()  # DA < NF < IG in every row
+    paper = t[(t["row"] == "paper") & (t["planner"] == "da")].iloc[0]
+    assert paper["ratio_nf"] == pytest.approx(0.8, abs=0.01)
+    assert paper["peak_ratio_nf_da"] == pytest.approx(2.0, rel=0.05)
+    md = table_markdown(t)
+    assert md.count("\n") == 2 + len(rows()) and "PASS" in md
+    ablation_figure(t, tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.pdf").exists()
+    sec = report_section(t, "fig.png")
+    assert "moves NF's d_T the most from the paper protocol: **mapping**" in sec
+
+
+def test_ablation_cli_writes_its_outputs(tmp_path):
+    from darepro.cli import main
+
+    _fake_runs(tmp_path / "ep", "maze", 2)
+    rc = main(
+        [
+            "ablation",
+            "--episodes",
+            str(tmp_path / "ep"),
+            "--envs",
+            "maze",
+            "--starts",
+            "2",
+            "--out-prefix",
+            str(tmp_path / "tables" / "ablation"),
+            "--figure",
+            str(tmp_path / "figures" / "ablation.png"),
+            "--report",
+            str(tmp_path / "ABLATION.md"),
+            "--bootstrap-samples",
+            "100",
+        ]
+    )
+    assert rc == 0
+    for f in ("tables/ablation.csv", "tables/ablation.md", "figures/ablation.png", "ABLATION.md"):
+        assert (tmp_path / f).exists()
+    assert "figures/ablation.png" in (tmp_path / "ABLATION.md").read_text()
+    assert (
+        main(
+            [
+                "ablation",
+                "--episodes",
+                str(tmp_path / "none"),
+                "--envs",
+                "maze",
+                "--starts",
+                "2",
+                "--out-prefix",
+                str(tmp_path / "x"),
+                "--figure",
+                str(tmp_path / "x.png"),
+                "--report",
+                str(tmp_path / "x.md"),
+            ]
+        )
+        == 2
+    )

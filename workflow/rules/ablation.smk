@@ -1,0 +1,78 @@
+"""The protocol ablation (README, "Protocols"): its own target, not part of `all`.
+
+    snakemake --cores 2 ablation                          # office, 10 starts (config.yaml)
+    snakemake --cores 2 ablation --configfile workflow/smoke.yaml   # maze, 2 starts
+
+For every environment of config["ablation"]["envs"], NF, DA and IG run from the first
+config["ablation"]["starts"] start locations under the paper protocol, the public-code
+protocol (protocols/public_code.yaml), and each single switch on or off
+(darepro.analysis.ablation). One job per (environment, planner, protocol) runs its starts
+one after another; protocols that cannot differ for a planner share their episodes.
+"""
+
+from darepro.analysis.ablation import episode_args, jobs
+
+ABLATION = f"{RESULTS}/ablation/episodes"
+ABLATION_STARTS = list(range(config["ablation"]["starts"]))
+
+
+wildcard_constraints:
+    sig=r"paper|[a-z]+(-[a-z]+)*",
+
+
+rule ablation_episodes:
+    conda:
+        "../envs/darepro.yaml"
+    input:
+        lambda wc: map_file(wc.env),
+    output:
+        [f"{ABLATION}/{{env}}/{{planner}}/{{sig}}/s{k}/result.json" for k in ABLATION_STARTS],
+    log:
+        f"{RESULTS}/logs/ablation/{{env}}/{{planner}}/{{sig}}.log",
+    params:
+        darepro=DAREPRO,
+        args=lambda wc, input: " ".join(
+            shlex.quote(a)
+            for a in episode_args(
+                str(input[0]),
+                wc.planner,
+                wc.sig,
+                ABLATION_STARTS,
+                f"{ABLATION}/{wc.env}/{wc.planner}/{wc.sig}/s{{start}}",
+            )
+        ),
+    resources:
+        mem_mb=2000,
+        runtime=lambda wc: 60 * len(ABLATION_STARTS),
+    shell:
+        "{params.darepro} episode {params.args} --quiet > {log} 2>&1"
+
+
+rule ablation:
+    conda:
+        "../envs/darepro.yaml"
+    input:
+        [
+            f"{ABLATION}/{env}/{planner}/{sig}/s{k}/result.json"
+            for env, planner, sig in jobs(config["ablation"]["envs"])
+            for k in ABLATION_STARTS
+        ],
+    output:
+        csv=f"{RESULTS}/tables/ablation.csv",
+        md=f"{RESULTS}/tables/ablation.md",
+        figure=f"{RESULTS}/figures/ablation.png",
+        report=f"{RESULTS}/ABLATION.md",
+    log:
+        f"{RESULTS}/logs/ablation/table.log",
+    params:
+        darepro=DAREPRO,
+        envs=",".join(config["ablation"]["envs"]),
+        starts=config["ablation"]["starts"],
+        samples=config["stats"]["bootstrap_samples"],
+        seed=config["stats"]["bootstrap_seed"],
+        prefix=f"{RESULTS}/tables/ablation",
+    shell:
+        "{params.darepro} ablation --episodes {ABLATION} --envs {params.envs}"
+        " --starts {params.starts} --out-prefix {params.prefix} --figure {output.figure}"
+        " --report {output.report} --bootstrap-samples {params.samples}"
+        " --bootstrap-seed {params.seed} > {log} 2>&1"
