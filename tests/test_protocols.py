@@ -513,3 +513,20 @@ def test_cli_runs_the_public_code_profile(tmp_path):
     res = json.loads((tmp_path / "ep" / "result.json").read_text())
     assert res["config"]["protocol"]["mapping"] == "ray_traversal"
     assert res["termination"] == "budget_exhausted" and res["steps"] == 300
+
+
+def test_a_robot_in_a_cell_turned_occupied_may_plan_out_of_it():
+    """Ray traversal can turn the robot's own cell occupied (a wall inside it)."""
+    from darepro.sim.planners.base import Decision, PlannerContractError, check_decision
+
+    ctx, _ = _two_rooms_ctx(_config(mapping="ray_traversal"))
+    m = ctx.robot_map
+    r, c = ctx.robot
+    m.grid[r, c] = OCCUPIED
+    m.free[r, c] = False
+    nxt = (r, c + 1)
+    m.frontier[nxt] = True  # a frontier next to the robot
+    check_decision(Decision(nxt, np.array([ctx.robot, nxt]), 0.0), ctx, "t")
+    m.grid[nxt] = UNKNOWN
+    with pytest.raises(PlannerContractError, match="leaves the known free cells"):
+        check_decision(Decision(nxt, np.array([ctx.robot, nxt]), 0.0), ctx, "t")

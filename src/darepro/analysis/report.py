@@ -87,8 +87,20 @@ def build_report(results: str | Path, run: Run, all_episodes: pd.DataFrame, out:
     parts += _figure(root, base, 4) + _fig4_peaks(run)
     parts += _figure(root, base, 5) + _fig5_points(run)
     parts += _table_section(root, base, "comparisons", paper)
+    parts += _ablation_section(root, base)
     parts += ["## Episodes that did not finish", "", _unfinished(all_episodes)]
     return "\n".join(parts).rstrip() + "\n"
+
+
+def _ablation_section(root: Path, base: Path) -> list[str]:
+    """Return the protocol ablation's section (``ABLATION.md``, its own target), if run."""
+    md = root / "ABLATION.md"
+    if not md.exists():
+        return []
+    text = md.read_text(encoding="utf-8")
+    if root.resolve() != base.resolve():  # its links are relative to RESULTS
+        text = text.replace("](figures/", f"]({_rel(root / 'figures', base)}/")
+    return [text.rstrip(), ""]
 
 
 def _rel(path: Path, base: Path) -> str:

@@ -255,10 +255,13 @@ def check_decision(decision: Decision, ctx: PlanningContext, planner: str) -> No
         & (path[:, 1] >= 0)
         & (path[:, 1] < m.shape[1])
     )
-    if not inside.all() or np.any(m.grid[path[:, 0], path[:, 1]] != FREE):
+    # The robot's own cell (path[0]) is where it stands: under the ray-traversal mapping
+    # rule a wall inside it can make it occupied, and the robot may still leave it.
+    ahead = path[1:]
+    if not inside.all() or np.any(m.grid[ahead[:, 0], ahead[:, 1]] != FREE):
         if ctx.config.protocol.path_map == "known" or not inside.all():
             raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")
-        if not ctx.passable[path[:, 0], path[:, 1]].all():
+        if not ctx.passable[ahead[:, 0], ahead[:, 1]].all():
             raise PlannerContractError(
                 f"planner {planner!r}: path leaves the known and predicted free cells"
             )
