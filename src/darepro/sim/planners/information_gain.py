@@ -265,8 +265,8 @@ def ray_gains_at(ctx: PlanningContext, goals: NDArray[np.int64]) -> NDArray[np.i
     grid = ctx.robot_map.grid
     out = np.zeros(len(goals), dtype=np.int64)
     for i, g in enumerate(goals.tolist()):
-        patch = store.get(g)
-        if patch is None:
+        packed = store.get(g)
+        if packed is None:
             cell = (g // w, g % w)
             sc = thin_scan(
                 ctx.services.world.index,
@@ -274,9 +274,14 @@ def ray_gains_at(ctx: PlanningContext, goals: NDArray[np.int64]) -> NDArray[np.i
                 ctx.services.theta0,
                 ctx.config.sensor,
             )
-            patch = ray_traversal_patch(sc, frame)
-            store[g] = patch
-        traversed, hit, row0, col0 = patch
+            t, h, r0, c0 = ray_traversal_patch(sc, frame)
+            # Bit-packed: an office episode meets tens of thousands of candidate cells.
+            packed = (np.packbits(t), np.packbits(h), t.shape, r0, c0)
+            store[g] = packed
+        bt, bh, shape, row0, col0 = packed
+        n = shape[0] * shape[1]
+        traversed = np.unpackbits(bt, count=n).reshape(shape).astype(np.bool_)
+        hit = np.unpackbits(bh, count=n).reshape(shape).astype(np.bool_)
         upd = apply_ray_patch(grid, traversed, hit, row0, col0, write=False)
         out[i] = len(upd.new_free) + len(upd.new_occupied) + len(upd.turned_occupied)
     return out
