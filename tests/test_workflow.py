@@ -76,3 +76,18 @@ def test_committed_results_do_not_stop_a_fresh_clone_from_running(tmp_path):
     assert _episode_jobs(out) == {"episodes_0-4": 39, "episodes_5-9": 39}
     for rule in ["aggregate_all", "table", "figure_fig5", "fig2", "report_md", "check"]:
         assert any(line.split()[:1] == [rule] for line in out.splitlines()), rule
+
+
+def test_ablation_is_its_own_target(tmp_path):
+    """55 (planner, protocol) jobs of 10 starts each on the office; not part of `all`."""
+    proc = _run(["ablation", "-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+
+    def counts(out):
+        rows = (line.split() for line in out.splitlines())
+        return {p[0]: int(p[1]) for p in rows if len(p) == 2 and p[1].isdigit()}
+
+    abl = counts(proc.stdout + proc.stderr)
+    assert abl.get("ablation_episodes") == 55 and abl.get("ablation") == 1
+    full = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    assert "ablation_episodes" not in counts(full.stdout + full.stderr)
