@@ -5,13 +5,15 @@
 
 Each protocol is an ablation row name (darepro.analysis.ablation.rows) or a signature; one
 episode per protocol, in this process, one after another. Prints d_T, steps, plans,
-termination and the wall time of the episode loop (the first episode also pays for
+termination and the wall time of the episode loop (``--max-steps`` ends them early, for a
+cost ratio between protocols measured in one run) (the first episode also pays for
 compiling the numba kernels unless they are cached).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 from darepro.analysis.ablation import row_by_name, settings, signature
@@ -29,6 +31,7 @@ def main() -> None:
     ap.add_argument("--planner", default="nf")
     ap.add_argument("--protocols", default="paper,public")
     ap.add_argument("--start", type=int, default=0)
+    ap.add_argument("--max-steps", type=int, default=None, help="end episodes after this many")
     args = ap.parse_args()
     for name in args.protocols.split(","):
         on = row_by_name(name).on
@@ -37,6 +40,8 @@ def main() -> None:
             planner=PlannerConfig(args.planner, params() if params is not None else None)
         )
         cfg = apply_sets(base, settings(on, args.planner))
+        if args.max_steps is not None:
+            cfg = dataclasses.replace(cfg, max_steps=args.max_steps)
         world = load_world(args.map, cfg)
         p = cfg.protocol
         cells = start_cells(world, args.map, p.starts, p.starts_seed)
