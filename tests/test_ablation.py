@@ -172,3 +172,16 @@ def test_ablation_cli_writes_its_outputs(tmp_path):
         )
         == 2
     )
+
+
+def test_report_includes_the_ablation_section_when_it_was_run(tmp_path):
+    from darepro.analysis.report import _ablation_section
+
+    assert _ablation_section(tmp_path, tmp_path) == []
+    (tmp_path / "ABLATION.md").write_text("## Protocol ablation\n\n![a](figures/ablation.png)\n")
+    same = _ablation_section(tmp_path, tmp_path)
+    assert same[0].startswith("## Protocol ablation") and "](figures/ablation.png)" in same[0]
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    moved = _ablation_section(tmp_path, other)
+    assert "](../figures/ablation.png)" in moved[0]
