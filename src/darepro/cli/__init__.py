@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 from darepro import __version__
 from darepro.cli import (
+    ablation,
     aggregate,
     check,
     episode,
@@ -53,6 +54,7 @@ COMMANDS = [
     report,
     check,
     user_report,
+    ablation,
 ]
 
 

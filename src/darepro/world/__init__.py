@@ -29,4 +29,5 @@ def load_world(
         config.grid,
         config.sensor.max_range_m,
         frame=like.frame if like is not None else None,
+        rasterizer=config.protocol.walls,
     )
