@@ -53,6 +53,17 @@ class GridConfig:
             "free border added around the walls' bounding box", unit="m", ge=0.0, le=100.0
         ),
     )
+    max_cells: int = field(
+        default=16_777_216,
+        metadata=spec(
+            "cell budget: a map whose grid (rows x cols) would exceed it is refused before "
+            "anything is allocated (the default, 2**24, is 1 km x 1 km of 0.25 m cells, about "
+            "1 GB for an episode)",
+            unit="cells",
+            ge=16,
+            le=2**31,
+        ),
+    )
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,17 @@ non-zero exit status; anything else escaping is a bug.
 from __future__ import annotations
 
 import difflib
+import reprlib
 from collections.abc import Iterable
+from typing import Any
+
+MESSAGE_VALUE_CHARS = 80
+"""At most this many characters of a bad value are quoted in an error message."""
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = MESSAGE_VALUE_CHARS
+_REPR.maxlevel = 3
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 4
 
 
 class DareproError(Exception):
@@ -59,6 +69,23 @@ class StartLocationError(DareproError):
 
 class EpisodeError(DareproError):
     """An episode cannot run (for example, nothing to explore)."""
+
+
+def short_repr(value: Any, limit: int = MESSAGE_VALUE_CHARS) -> str:
+    """Return ``repr(value)`` cut to about ``limit`` characters, in bounded time and memory.
+
+    A YAML alias bomb or a line of a million fields must not make the message the problem:
+    :mod:`reprlib` never expands more than a few items per level.
+
+    >>> short_repr("x" * 1000)[:12], len(short_repr("x" * 1000)) <= 90
+    ("'xxxxxxxxxxx", True)
+    >>> short_repr([list(range(10))] * 10)
+    '[[0, 1, 2, 3, ...], [0, 1, 2, 3, ...], [0, 1, 2, 3, ...], [0, 1, 2, 3, ...], ...]'
+    """
+    text = _REPR.repr(value)
+    if len(text) > 2 * limit:
+        text = text[: 2 * limit] + "..."
+    return text
 
 
 def did_you_mean(name: str, valid: Iterable[str]) -> str:

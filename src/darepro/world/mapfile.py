@@ -1,9 +1,19 @@
-"""Wall-segment map files and geometry.
+r"""Wall-segment map files and geometry.
 
 A map is a set of wall segments in metres. The file format is the plain CSV of the paper
 authors' public reference code: one segment per line, ``x0,y0,x1,y1``, no header. darepro
 also tolerates blank lines and ``#`` comment lines, and drops zero-length segments (a point
-is not a wall), but a file with no segment of positive length is an error.
+is not a wall) and repeated segments (the same two end points, in either order; the first
+is kept and :attr:`WallMap.duplicates_dropped` counts the others), but a file with no
+segment of positive length is an error.
+
+What counts as a number is exactly an ASCII decimal float (:data:`NUMBER`: ``-1.5``,
+``2``, ``.5``, ``3e-2``); Python's ``float()`` would also take ``5_0``, full-width or other
+Unicode digits and surrounding Unicode spaces. Lines end at ``\n`` only (a trailing
+``\r`` is dropped), so a form feed or U+2028 inside a comment cannot start a new line and
+every error names the line a text editor shows. Every coordinate must lie within
+:data:`MAX_COORDINATE_M` of the origin, where float64 still resolves far below the
+simulator's tolerances.
 
 Shapely geometries (polygons, line strings and their collections) convert to segments with
 :func:`segments_from_geometry`; clutter and the environment generators use it.
@@ -14,6 +24,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +34,44 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
-from darepro.errors import MapFileError
+from darepro.errors import MapFileError, short_repr
+
+NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+"""An ASCII decimal float, the only spelling of a number in map and start files."""
+
+_NOT_FINITE = re.compile(r"[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
+
+MAX_COORDINATE_M = 1e5
+"""Largest absolute coordinate of a map, metres (100 km). The float64 spacing there is
+1.5e-11 m, below the 1e-10 m within which the mapping tests a lidar hit against a cell
+(``darepro.sim.mapping.HIT_EPS_M``); further out, rounding could break the guarantee that a
+free cell is collision-free, so such a map is refused."""
+
+_SPACES = " \t\r"
+
+
+def parse_number(text: str) -> float | None:
+    r"""Return the value of an ASCII decimal float (:data:`NUMBER`), else None.
+
+    Spaces and tabs around it are allowed. Infinity and NaN parse (to be refused as not
+    finite by the caller); ``5_0``, Unicode digits and hexadecimal do not.
+
+    >>> parse_number(" -1.5e2"), parse_number("5_0"), parse_number("\uff15")
+    (-150.0, None, None)
+    """
+    t = text.strip(_SPACES)
+    if NUMBER.fullmatch(t) or _NOT_FINITE.fullmatch(t):
+        return float(t)
+    return None
+
+
+def text_lines(text: str) -> list[str]:
+    r"""Split ``text`` at ``\n`` only, dropping one ``\r`` before it (CRLF files).
+
+    >>> text_lines("a\r\n# b\x0cc\nd")
+    ['a', '# b\x0cc', 'd']
+    """
+    return [line[:-1] if line.endswith("\r") else line for line in text.split("\n")]
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +89,10 @@ class WallMap:
 
     segments: NDArray[np.float64]
     name: str = "<memory>"
+    lines: NDArray[np.int64] | None = None
+    """1-based line of each segment in its file (None for walls not read from a file)."""
+    duplicates_dropped: int = 0
+    """Repeated segments left out when the file was read."""
 
     def __post_init__(self) -> None:
         seg = np.ascontiguousarray(self.segments, dtype=np.float64).reshape(-1, 4)
@@ -54,6 +106,12 @@ class WallMap:
         xs = np.concatenate([s[:, 0], s[:, 2]])
         ys = np.concatenate([s[:, 1], s[:, 3]])
         return (float(xs.min()), float(ys.min()), float(xs.max()), float(ys.max()))
+
+    def where(self, k: int) -> str:
+        """Return ``FILE:LINE`` of segment ``k`` (or ``NAME segment k`` without lines)."""
+        if self.lines is None:
+            return f"{self.name} segment {k}"
+        return f"{self.name}:{int(self.lines[k])}"
 
     def digest(self) -> str:
         """SHA-256 of the segment coordinates (independent of file formatting)."""
@@ -74,13 +132,14 @@ def read_segments(path: str | Path) -> WallMap:
     Returns
     -------
     WallMap
-        The segments of positive length, in file order.
+        The segments of positive length, in file order, each once, with their line numbers.
 
     Raises
     ------
     MapFileError
-        Naming the file and line for a missing file, a non-numeric field, a wrong number of
-        columns, NaN or infinity, or a file without any segment of positive length.
+        Naming the file and line for a missing or unreadable file, a field that is not an
+        ASCII decimal number, a wrong number of columns, NaN or infinity, a coordinate
+        beyond :data:`MAX_COORDINATE_M`, or a file without any segment of positive length.
 
     """
     p = Path(path)
@@ -88,44 +147,87 @@ def read_segments(path: str | Path) -> WallMap:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise MapFileError(str(p), None, "no such map file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapFileError(str(p), None, f"cannot read map file: {exc}") from exc
+    except IsADirectoryError:
+        raise MapFileError(str(p), None, "is a directory; expected a map file") from None
+    except UnicodeDecodeError as exc:
+        raise MapFileError(
+            str(p), None, f"not a text file (byte {exc.start} is not UTF-8); expected CSV"
+        ) from None
+    except OSError as exc:
+        raise MapFileError(str(p), None, f"cannot read map file: {exc.strerror}") from None
     rows: list[tuple[float, float, float, float]] = []
+    linenos: list[int] = []
     n_zero = 0
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip()
+    for lineno, raw in enumerate(text_lines(text), start=1):
+        line = raw.strip(_SPACES)
         if not line or line.startswith("#"):
             continue
-        fields = line.split(",")
-        if len(fields) != 4:
+        n_fields = line.count(",") + 1
+        if n_fields != 4:
             raise MapFileError(
                 str(p),
                 lineno,
                 f"expected 4 comma-separated numbers x0,y0,x1,y1, "
-                f"got {len(fields)} field(s): {line!r}",
+                f"got {n_fields} field(s): {short_repr(line)}",
             )
         values = []
-        for k, f in enumerate(fields, start=1):
-            try:
-                v = float(f)
-            except ValueError:
+        for k, f in enumerate(line.split(","), start=1):
+            v = parse_number(f)
+            if v is None:
                 raise MapFileError(
-                    str(p), lineno, f"field {k} is not a number: {f.strip()!r}"
-                ) from None
+                    str(p),
+                    lineno,
+                    f"field {k} is not a number: {short_repr(f.strip(_SPACES))}; expected "
+                    "an ASCII decimal number such as -1.25 or 3e2",
+                )
             if not math.isfinite(v):
-                raise MapFileError(str(p), lineno, f"field {k} is not finite: {f.strip()!r}")
+                raise MapFileError(
+                    str(p), lineno, f"field {k} is not finite: {short_repr(f.strip(_SPACES))}"
+                )
+            if abs(v) > MAX_COORDINATE_M:
+                raise MapFileError(
+                    str(p),
+                    lineno,
+                    f"field {k} = {v!r} m is beyond +-{MAX_COORDINATE_M:g} m, where float64 "
+                    "cannot resolve the simulator's tolerances; expected map coordinates "
+                    "within 100 km of the origin (a typo? otherwise shift the map)",
+                )
             values.append(v)
         x0, y0, x1, y1 = values
         if x0 == x1 and y0 == y1:
             n_zero += 1
             continue
         rows.append((x0, y0, x1, y1))
+        linenos.append(lineno)
     if not rows:
         what = f"only zero-length segments ({n_zero})" if n_zero else "no segments"
         raise MapFileError(
             str(p), None, f"map file has {what}; expected lines x0,y0,x1,y1 in metres"
         )
-    return WallMap(np.array(rows, dtype=np.float64), name=str(p))
+    seg = np.array(rows, dtype=np.float64)
+    keep = first_occurrences(seg)
+    return WallMap(
+        seg[keep],
+        name=str(p),
+        lines=np.array(linenos, dtype=np.int64)[keep],
+        duplicates_dropped=len(seg) - len(keep),
+    )
+
+
+def first_occurrences(segments: NDArray[np.float64]) -> NDArray[np.int64]:
+    """Return the sorted indices of the first of each set of equal segments.
+
+    Two segments are equal when they have the same two end points, in either order.
+
+    >>> first_occurrences(np.array([[0, 0, 1, 0], [1, 0, 0, 0], [0, 0, 0, 1.0]])).tolist()
+    [0, 2]
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    a, b = seg[:, :2], seg[:, 2:]
+    swap = (a[:, 0] > b[:, 0]) | ((a[:, 0] == b[:, 0]) & (a[:, 1] > b[:, 1]))
+    canon = np.where(swap[:, None], np.concatenate([b, a], axis=1), seg) + 0.0  # -0.0 == 0.0
+    _, first = np.unique(canon, axis=0, return_index=True)
+    return np.sort(first).astype(np.int64)
 
 
 def format_segments(segments: NDArray[np.float64], decimals: int | None = None) -> str:

@@ -22,9 +22,9 @@ from numpy.typing import NDArray
 from skimage.measure import label
 
 from darepro.config import GridConfig
-from darepro.errors import StartLocationError
+from darepro.errors import MapFileError, StartLocationError
 from darepro.grid import GridFrame
-from darepro.world.mapfile import WallMap
+from darepro.world.mapfile import MAX_COORDINATE_M, WallMap
 
 TOUCH_EPS_M = 1e-9
 """Tolerance, metres, within which a wall counts as touching a cell."""
@@ -161,15 +161,89 @@ def frame_for(walls: WallMap, grid: GridConfig) -> GridFrame:
 
     The origin is snapped to a multiple of the cell size, and at least one cell of margin
     is kept so that the outside of the walls is connected around them.
+
+    Raises
+    ------
+    MapFileError
+        Before anything is allocated, when the grid would have more than
+        ``grid.max_cells`` cells or a coordinate lies beyond
+        :data:`~darepro.world.mapfile.MAX_COORDINATE_M`; the message names the file, the
+        extent and the segment farthest from the rest of the walls (usually a typo).
+
     """
     s = grid.cell_size_m
+    seg = walls.segments
+    big = np.flatnonzero(np.abs(seg).max(axis=1) > MAX_COORDINATE_M)
+    if big.size:
+        k = int(big[0])
+        raise MapFileError(
+            walls.name,
+            None,
+            f"segment {_segment_text(walls, k)} lies beyond +-{MAX_COORDINATE_M:g} m; "
+            "expected map coordinates within 100 km of the origin",
+        )
     xmin, ymin, xmax, ymax = walls.bbox
+    rows, cols, x0, y0 = _grid_size((xmin, ymin, xmax, ymax), grid)
+    if rows * cols > grid.max_cells:
+        raise MapFileError(
+            walls.name,
+            None,
+            f"the walls span x {xmin:g} to {xmax:g}, y {ymin:g} to {ymax:g} m, a grid of "
+            f"{rows} x {cols} = {rows * cols:.3g} cells of {s:g} m with a margin of "
+            f"{grid.margin_m:g} m, over the cell budget of {grid.max_cells} cells "
+            f"(grid.max_cells); {_culprit(walls, grid)}",
+        )
+    return GridFrame((x0, y0), s, (rows, cols))
+
+
+def _grid_size(
+    bbox: tuple[float, float, float, float], grid: GridConfig
+) -> tuple[int, int, float, float]:
+    """Return ``rows, cols, x0, y0`` of the frame around ``bbox`` (no allocation)."""
+    s = grid.cell_size_m
+    xmin, ymin, xmax, ymax = bbox
     margin = max(grid.margin_m, s)
     x0 = math.floor((xmin - margin) / s) * s
     y0 = math.floor((ymin - margin) / s) * s
     cols = math.ceil((xmax + margin - x0) / s)
     rows = math.ceil((ymax + margin - y0) / s)
-    return GridFrame((x0, y0), s, (rows, cols))
+    return rows, cols, x0, y0
+
+
+def _culprit(walls: WallMap, grid: GridConfig) -> str:
+    """Say what makes the grid too large: one stray segment, or the grid settings."""
+    seg = walls.segments
+    if len(seg) > 1:
+        k = outlier_segment(seg)
+        rest = np.delete(seg, k, axis=0)
+        xs, ys = rest[:, 0::2], rest[:, 1::2]
+        rows, cols, _, _ = _grid_size((xs.min(), ys.min(), xs.max(), ys.max()), grid)
+        if rows * cols <= grid.max_cells:
+            return (
+                f"without segment {_segment_text(walls, k)} it would fit (a mistyped coordinate?)"
+            )
+    return "expected a larger grid.cell_size_m, a smaller grid.margin_m or a larger budget"
+
+
+def outlier_segment(segments: NDArray[np.float64]) -> int:
+    """Return the index of the segment farthest from the median of all end points.
+
+    The distance is the larger of the two end points' Chebyshev distances, so one stray
+    end point (a mistyped coordinate) makes its segment the outlier.
+
+    >>> outlier_segment(np.array([[0, 0, 5, 0], [5, 0, 5, 5], [5, 5, 4999, 5.0]]))
+    2
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    pts = seg.reshape(-1, 2)
+    centre = np.median(pts, axis=0)
+    d = np.abs(pts - centre).max(axis=1).reshape(-1, 2).max(axis=1)
+    return int(np.argmax(d))
+
+
+def _segment_text(walls: WallMap, k: int) -> str:
+    x0, y0, x1, y1 = walls.segments[k].tolist()
+    return f"{walls.where(k)} ({x0:g},{y0:g},{x1:g},{y1:g})"
 
 
 def build_world(
@@ -191,12 +265,28 @@ def build_world(
     """
     if frame is None:
         frame = frame_for(walls, grid)
+    else:
+        _check_overlap(walls, frame)
     occupied = rasterize_segments(walls.segments, frame)
     interior = interior_mask(occupied)
     index = build_segment_index(walls.segments, frame, reach_m)
     occupied.setflags(write=False)
     interior.setflags(write=False)
     return World(walls=walls, frame=frame, occupied=occupied, interior=interior, index=index)
+
+
+def _check_overlap(walls: WallMap, frame: GridFrame) -> None:
+    """Refuse walls that miss ``frame`` entirely (a prediction map of another place)."""
+    fx0, fx1, fy0, fy1 = frame.extent_xy
+    xmin, ymin, xmax, ymax = walls.bbox
+    if xmax < fx0 or xmin > fx1 or ymax < fy0 or ymin > fy1:
+        raise MapFileError(
+            walls.name,
+            None,
+            f"the walls (x {xmin:g} to {xmax:g}, y {ymin:g} to {ymax:g} m) do not overlap the "
+            f"grid of the true map (x {fx0:g} to {fx1:g}, y {fy0:g} to {fy1:g} m); expected a "
+            "prediction map in the true map's coordinates",
+        )
 
 
 def interior_mask(occupied: NDArray[np.bool_]) -> NDArray[np.bool_]:
