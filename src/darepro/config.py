@@ -21,7 +21,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from darepro.errors import ConfigError, did_you_mean
+from darepro.errors import ConfigError, clip, did_you_mean, short_repr
 
 T = TypeVar("T")
 
@@ -163,13 +163,13 @@ class EpisodeConfig:
 
 def _parse_float(value: Any, where: str) -> float:
     if isinstance(value, bool):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
+        raise ConfigError(f"{where}: expected a number, got {short_repr(value)}")
     if isinstance(value, int | float):
         out = float(value)
     elif isinstance(value, str) and value.strip().lower() in {"inf", ".inf", "+inf", "infinity"}:
         out = math.inf
     else:
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
+        raise ConfigError(f"{where}: expected a number, got {short_repr(value)}")
     if math.isnan(out):
         raise ConfigError(f"{where}: expected a number, got NaN")
     return out
@@ -177,9 +177,9 @@ def _parse_float(value: Any, where: str) -> float:
 
 def _parse_int(value: Any, where: str) -> int:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        raise ConfigError(f"{where}: expected an integer, got {short_repr(value)}")
     if isinstance(value, float) and (not math.isfinite(value) or value != int(value)):
-        raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        raise ConfigError(f"{where}: expected an integer, got {short_repr(value)}")
     return int(value)
 
 
@@ -195,7 +195,7 @@ def _check_range(value: float, meta: Mapping[str, Any], where: str) -> None:
         bound = meta.get(key)
         if bound is not None and not ok(value, bound):
             raise ConfigError(
-                f"{where}: {value!r}{unit} is out of range; expected {sym} {bound}{unit}"
+                f"{where}: {short_repr(value)}{unit} is out of range; expected {sym} {bound}{unit}"
             )
 
 
@@ -233,13 +233,13 @@ def from_mapping(cls: type[T], data: Mapping[str, Any] | None, where: str = "con
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise ConfigError(f"{where}: expected a mapping of keys to values, got {data!r}")
+        raise ConfigError(f"{where}: expected a mapping of keys to values, got {short_repr(data)}")
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     hints = _resolve_hints(cls)
     for key in data:
         if key not in fields:
             raise ConfigError(
-                f"{where}: unknown key {key!r}{did_you_mean(str(key), fields)}; "
+                f"{where}: unknown key {short_repr(key)}{did_you_mean(str(key)[:100], fields)}; "
                 f"valid keys: {', '.join(sorted(fields))}"
             )
     if cls is PlannerConfig:
@@ -269,7 +269,7 @@ def _parse_value(hint: Any, value: Any, meta: Mapping[str, Any], where: str) -> 
         _check_range(out, meta, where)
     elif hint is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+            raise ConfigError(f"{where}: expected true or false, got {short_repr(value)}")
         out = value
     elif hint is str:
         choices = meta.get("choices") or ()
@@ -277,14 +277,14 @@ def _parse_value(hint: Any, value: Any, meta: Mapping[str, Any], where: str) -> 
             # YAML reads an unquoted `true` as a boolean; a choice of that name is meant.
             value = str(value).lower()
         if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {value!r}")
+            raise ConfigError(f"{where}: expected a string, got {short_repr(value)}")
         out = value
     else:
         raise ConfigError(f"{where}: cannot parse a value of type {hint!r}")  # pragma: no cover
     choices = meta.get("choices")
     if choices is not None and out not in choices:
         raise ConfigError(
-            f"{where}: {out!r} is not valid{did_you_mean(str(out), choices)}; "
+            f"{where}: {short_repr(out)} is not valid{did_you_mean(str(out)[:100], choices)}; "
             f"expected one of {', '.join(choices)}"
         )
     return out
@@ -296,12 +296,15 @@ def _planner_from_mapping(data: Mapping[str, Any], where: str) -> PlannerConfig:
 
     name = data.get("name", "nf")
     if not isinstance(name, str):
-        raise ConfigError(f"{where}.name: expected a planner name, got {name!r}")
+        raise ConfigError(f"{where}.name: expected a planner name, got {short_repr(name)}")
     params_type = planner_params_type(name)
     raw = data.get("params")
     if params_type is None:
         if raw:
-            raise ConfigError(f"{where}.params: planner {name!r} takes no parameters, got {raw!r}")
+            raise ConfigError(
+                f"{where}.params: planner {short_repr(name)} takes no parameters, "
+                f"got {short_repr(raw)}"
+            )
         return PlannerConfig(name=name, params=None)
     return PlannerConfig(name=name, params=from_mapping(params_type, raw, f"{where}.params"))
 
@@ -321,19 +324,49 @@ def to_mapping(config: Any) -> Any:
     return config
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """The safe loader, refusing a mapping that repeats a key (YAML says last wins)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+            except TypeError:
+                continue  # an unhashable key: the base class reports it
+            if first is not None:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"key {short_repr(key)} appears twice (lines {first} and {line}); "
+                    "expected each key once",
+                    key_node.start_mark,
+                )
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
 def load_yaml(path: str | Path) -> Any:
-    """Read a YAML file with the safe loader, raising :class:`ConfigError` on failure."""
+    """Read a YAML file with the safe loader, raising :class:`ConfigError` on failure.
+
+    A key repeated within one mapping is an error (plain YAML keeps the last silently).
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: not a text file (byte {exc.start} is not UTF-8)") from None
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read config file: {exc.strerror}") from exc
     try:
-        return yaml.safe_load(text)
+        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = f":{mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{p}{line}: not valid YAML: {exc}") from exc
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ConfigError(f"{p}{line}: not valid YAML: {clip(str(problem), 200)}") from None
 
 
 def load_episode_config(path: str | Path | None, **overrides: Any) -> EpisodeConfig:
@@ -348,7 +381,9 @@ def load_episode_config(path: str | Path | None, **overrides: Any) -> EpisodeCon
     if path is not None:
         loaded = load_yaml(path)
         if loaded is not None and not isinstance(loaded, Mapping):
-            raise ConfigError(f"{path}: expected a mapping at the top level, got {loaded!r}")
+            raise ConfigError(
+                f"{path}: expected a mapping at the top level, got {short_repr(loaded)}"
+            )
         data = dict(loaded or {})
     for key, value in overrides.items():
         if value is None:

@@ -88,6 +88,15 @@ def short_repr(value: Any, limit: int = MESSAGE_VALUE_CHARS) -> str:
     return text
 
 
+def clip(text: str, limit: int = 2 * MESSAGE_VALUE_CHARS) -> str:
+    """Return ``text`` cut to ``limit`` characters (``...`` marks a cut).
+
+    >>> clip("abcdef", 4)
+    'abcd...'
+    """
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def did_you_mean(name: str, valid: Iterable[str]) -> str:
     """Return ``" (did you mean 'x'?)"`` for the closest valid name, or ``""``.
 

@@ -22,8 +22,8 @@ from scipy import ndimage
 from skimage.graph import MCP_Geometric
 from skimage.measure import label
 
-from darepro.errors import MapFileError, StartLocationError
-from darepro.world.mapfile import write_text_atomic
+from darepro.errors import MapFileError, StartLocationError, short_repr
+from darepro.world.mapfile import MAX_COORDINATE_M, parse_number, text_lines, write_text_atomic
 from darepro.world.truth import World
 
 N_STARTS = 10
@@ -107,25 +107,34 @@ def read_starts(path: str | Path, world: World) -> NDArray[np.int64]:
     """
     p = Path(path)
     try:
-        lines = p.read_text(encoding="utf-8").splitlines()
+        lines = text_lines(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise MapFileError(
+            str(p), None, f"not a text file (byte {exc.start} is not UTF-8); expected x_m,y_m lines"
+        ) from None
     except OSError as exc:
         raise MapFileError(str(p), None, f"cannot read start locations: {exc.strerror}") from exc
     cells = []
     for lineno, raw in enumerate(lines, start=1):
-        line = raw.strip()
+        line = raw.strip(" \t\r")
         if not line or line.startswith("#") or (lineno == 1 and line.startswith("x")):
             continue
-        parts = line.split(",")
-        if len(parts) != 2:
-            raise MapFileError(str(p), lineno, f"expected x_m,y_m, got {line!r}")
-        try:
-            xy = [float(v) for v in parts]
-        except ValueError:
+        if line.count(",") != 1:
+            raise MapFileError(str(p), lineno, f"expected x_m,y_m, got {short_repr(line)}")
+        values = [parse_number(v) for v in line.split(",")]
+        if values[0] is None or values[1] is None:
             raise MapFileError(
-                str(p), lineno, f"expected two numbers x_m,y_m, got {line!r}"
-            ) from None
+                str(p),
+                lineno,
+                f"expected two ASCII decimal numbers x_m,y_m, got {short_repr(line)}",
+            )
+        xy = [values[0], values[1]]
         if not all(np.isfinite(xy)):
-            raise MapFileError(str(p), lineno, f"start location is not finite: {line!r}")
+            raise MapFileError(str(p), lineno, f"start location is not finite: {short_repr(line)}")
+        if max(abs(v) for v in xy) > MAX_COORDINATE_M:
+            raise MapFileError(
+                str(p), lineno, f"start location {short_repr(line)} is outside the map's grid"
+            )
         r, c = (int(v) for v in world.frame.cell_of(xy))
         cell = world.check_start((r, c), what=f"start on {p}:{lineno}")
         cells.append(cell)
