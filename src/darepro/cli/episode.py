@@ -19,8 +19,14 @@ from darepro.recording import (
     record_episode,
     recording_config,
 )
-from darepro.results import result_document, write_result
-from darepro.sim.episode import Episode, StepRecord
+from darepro.results import (
+    check_output_dir,
+    check_writable_parent,
+    result_document,
+    sweep_orphans,
+    write_result,
+)
+from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, StepRecord
 from darepro.sim.planners import get_planner
 from darepro.world import load_world
 from darepro.world.starts import start_cells
@@ -84,7 +90,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a label stored in result.json under 'tags' (repeatable)",
     )
     p.add_argument("--max-steps", type=int, default=None, help="step budget")
-    p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
+    p.add_argument("--out", required=True, help="output directory for result.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     rec = p.add_argument_group("recording (see README, Recordings)")
     rec.add_argument(
@@ -312,6 +318,8 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
         record = None
         if args.record is not None:
             record = check_record_path(for_start(str(args.record), k))
+            check_writable_parent(record.parent, "--record", record)
+        out = check_output_dir(for_start(str(args.out), k), "--out")
         jobs.append(
             EpisodeJob(
                 start=cell,
@@ -320,7 +328,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
                 world=world,
                 prediction_map=pred_path,
                 prediction_world=pred_world,
-                out=Path(for_start(str(args.out), k)),
+                out=out,
                 record=record,
                 tags={key: for_start(value, k) for key, value in tags.items()},
             )
@@ -354,6 +362,8 @@ def run_job(
     start_at: str | None = None,
 ) -> None:
     """Run one planned episode, write its ``result.json`` (and recording) and report it."""
+    for orphan in sweep_orphans(job.out, job.record):
+        print(f"darepro: removed {orphan}, left by a killed run", file=sys.stderr)
     episode = Episode(job.world, job.start, config, job.prediction_world)
     progress = Progress(job.world, disable=quiet)
     pred = str(job.prediction_map) if job.prediction_map is not None else None
@@ -376,3 +386,12 @@ def run_job(
         f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}",
         flush=True,
     )
+    if not res.explored:
+        print(
+            f"darepro: warning: the episode ended knowing {res.known_interior_fraction:.1%} of "
+            f"the start's interior component and {res.known_whole_interior_fraction:.1%} of "
+            f"the whole interior of {job.map_path}, below {EXPLORED_THRESHOLD:.0%}: it did not "
+            "explore the map (see 'darepro map-info' for unreachable parts and narrow passages)",
+            file=sys.stderr,
+            flush=True,
+        )

@@ -34,6 +34,10 @@ from darepro.sim.services import EpisodeServices
 from darepro.world.truth import World
 
 TERMINATIONS = ("no_reachable_frontier", "budget_exhausted")
+EXPLORED_THRESHOLD = 0.99
+"""An episode whose map knows less than this fraction of the start's interior component, or
+of the whole interior, did not explore the map (a gap the grid closes, a sealed pocket): the
+CLI warns and the tables flag it."""
 PHASES = ("sensing", "mapping", "planning")
 
 
@@ -109,6 +113,11 @@ class EpisodeResult:
         Fraction of the start's free interior component known at the end.
     fallbacks : int
         Plans that fell back to the nearest frontier outside the local window.
+    known_whole_interior_fraction : float
+        Fraction of the whole interior (every component, reachable or not) known at the end.
+
+    An episode that ends with less than :data:`EXPLORED_THRESHOLD` of either fraction known
+    did not explore the map; :attr:`explored` is False for it.
 
     """
 
@@ -124,6 +133,12 @@ class EpisodeResult:
     known_interior_fraction: float
     fallbacks: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
+    known_whole_interior_fraction: float = math.nan
+
+    @property
+    def explored(self) -> bool:
+        """Whether both known fractions reach :data:`EXPLORED_THRESHOLD`."""
+        return is_explored(self.known_interior_fraction, self.known_whole_interior_fraction)
 
 
 class Episode:
@@ -279,6 +294,10 @@ class Episode:
             timings_s=timings,
             known_interior_fraction=_known_fraction(world, self.start, robot_map.grid),
             fallbacks=fallbacks,
+            known_whole_interior_fraction=float(
+                np.count_nonzero(interior & (robot_map.grid != UNKNOWN))
+            )
+            / float(np.count_nonzero(interior)),
         )
 
 
@@ -289,6 +308,17 @@ def _known_fraction(world: World, start: tuple[int, int], grid: NDArray[np.uint8
     labels = label(world.interior, connectivity=2)
     comp = labels == labels[start]
     return float(np.count_nonzero(comp & (grid != UNKNOWN))) / float(np.count_nonzero(comp))
+
+
+def is_explored(component_fraction: float, interior_fraction: float) -> bool:
+    """Whether both known fractions reach :data:`EXPLORED_THRESHOLD` (NaN counts as not).
+
+    >>> is_explored(1.0, 0.995), is_explored(1.0, 0.5)
+    (True, False)
+    """
+    return bool(
+        component_fraction >= EXPLORED_THRESHOLD and interior_fraction >= EXPLORED_THRESHOLD
+    )
 
 
 def run_episode(
@@ -309,6 +339,7 @@ def run_episode(
 
 
 __all__ = [
+    "EXPLORED_THRESHOLD",
     "FREE",
     "PHASES",
     "TERMINATIONS",
