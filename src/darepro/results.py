@@ -10,16 +10,18 @@ file, byte for byte, once ``timings_s`` is removed.
 from __future__ import annotations
 
 import glob
+import itertools
 import json
 import math
 import tempfile
+import typing
 from pathlib import Path
 from typing import Any
 
 from darepro import __version__
 from darepro.config import EpisodeConfig, to_mapping
-from darepro.errors import ConfigError
-from darepro.sim.episode import EpisodeResult
+from darepro.errors import ConfigError, DareproError, short_repr
+from darepro.sim.episode import TERMINATIONS, EpisodeResult, is_explored
 from darepro.world.mapfile import write_text_atomic
 from darepro.world.truth import World
 
@@ -162,3 +164,160 @@ def sweep_orphans(out: Path, record: Path | None) -> list[Path]:
                 fp.unlink(missing_ok=True)
                 removed.append(fp)
     return removed
+
+
+class ResultError(DareproError, ValueError):
+    """A result document breaks the schema: a missing key, a bad value, an inconsistency."""
+
+
+REL_TOL = 1e-9
+"""Relative tolerance of the cross-field checks (the writer's floats are exact)."""
+
+
+def validate_result(doc: Any, source: str | Path) -> None:
+    """Check a result document against the schema, ranges and cross-field invariants.
+
+    What :func:`result_document` writes always passes; a file edited by hand or by a bug
+    does not reach a table. Checked: the metrics' types and ranges (``d_T_m`` finite and
+    >= 0; ``steps``, ``plans``, ``fallbacks`` integers with ``fallbacks <= plans <= steps +
+    1``; ``termination`` one of :data:`~darepro.sim.episode.TERMINATIONS`; every known
+    fraction in [0, 1], and ``explored`` agreeing with them); ``d_T_m`` between ``steps``
+    straight and ``steps`` diagonal moves of one cell (``config.grid.cell_size_m``, default
+    0.25 m); the curves of equal length, ``distance_m`` rising from 0 to ``d_T_m``,
+    ``coverage_m2`` rising within [0, ``map.interior_area_m2``] (its last value that area
+    times ``known_whole_interior_fraction`` when recorded), ``frontier_cells`` >= 0; the
+    start index an integer >= 0 or null; ``c_p_cells`` >= 0 or ``inf``.
+
+    Raises
+    ------
+    ResultError
+        Naming the file, the key, the bad value and what was expected.
+
+    """
+    v = _Validator(str(source))
+    if not isinstance(doc, dict):
+        v.fail("", doc, "a JSON object")
+    d_T = v.number(doc, "d_T_m", lo=0.0)
+    steps = v.integer(doc, "steps", lo=0)
+    plans = v.integer(doc, "plans", lo=0, hi=steps + 1)
+    v.integer(doc, "fallbacks", lo=0, hi=plans)
+    termination = doc.get("termination")
+    if termination not in TERMINATIONS:
+        v.fail("termination", termination, f"one of {', '.join(TERMINATIONS)}")
+    fractions = [v.number(doc, "known_interior_fraction", lo=0.0, hi=1.0)]
+    for key in ("known_start_component_fraction", "known_whole_interior_fraction"):
+        if key in doc:
+            fractions.append(v.number(doc, key, lo=0.0, hi=1.0))
+    if "explored" in doc and "known_whole_interior_fraction" in doc:
+        expect = is_explored(fractions[0], fractions[-1])
+        if doc["explored"] is not expect:
+            v.fail("explored", doc["explored"], f"{expect} for the known fractions {fractions}")
+    config = v.section(doc, "config")
+    raw_grid = config.get("grid")
+    grid: dict[str, Any] = raw_grid if isinstance(raw_grid, dict) else {}
+    cell = v.number(grid, "cell_size_m", lo=0.0, where="config.grid.", default=0.25)
+    lo, hi = steps * cell * (1 - REL_TOL), steps * cell * math.sqrt(2.0) * (1 + REL_TOL)
+    if not lo <= d_T <= hi:
+        v.fail("d_T_m", d_T, f"between {lo:g} and {hi:g} m ({steps} steps of one {cell:g} m cell)")
+    prediction = v.section(config, "prediction", "config.")
+    c_p = prediction.get("c_p_cells")
+    if not (c_p in ("inf", ".inf") or (_is_number(c_p) and 0 <= c_p <= math.inf)):
+        v.fail("config.prediction.c_p_cells", c_p, "a number >= 0 or 'inf'")
+    planner = v.section(config, "planner", "config.")
+    if not isinstance(planner.get("name"), str):
+        v.fail("config.planner.name", planner.get("name"), "a planner name")
+    map_ = v.section(doc, "map")
+    area = v.number(map_, "interior_area_m2", lo=0.0, where="map.")
+    if not isinstance(map_.get("path"), str):
+        v.fail("map.path", map_.get("path"), "the map file's path")
+    start = v.section(doc, "start")
+    index = start.get("index")
+    if index is not None and not (_is_int(index) and index >= 0):
+        v.fail("start.index", index, "an integer >= 0 or null")
+    _check_curves(v, v.section(doc, "curves"), d_T, area, doc)
+
+
+def _check_curves(
+    v: _Validator, curves: dict[str, Any], d_T: float, area: float, doc: dict[str, Any]
+) -> None:
+    names = ("distance_m", "coverage_m2", "frontier_cells")
+    arrays = {}
+    for name in names:
+        values = curves.get(name)
+        if not isinstance(values, list) or not values:
+            v.fail(f"curves.{name}", values, "a non-empty list of numbers")
+        if not all(_is_number(x) and math.isfinite(x) for x in values):
+            bad = next(x for x in values if not (_is_number(x) and math.isfinite(x)))
+            v.fail(f"curves.{name}", bad, "finite numbers only")
+        arrays[name] = values
+    n = {len(a) for a in arrays.values()}
+    if len(n) != 1:
+        v.fail("curves", {k: len(a) for k, a in arrays.items()}, "three curves of one length")
+    dist, cov = arrays["distance_m"], arrays["coverage_m2"]
+    if dist[0] != 0 or any(b < a for a, b in itertools.pairwise(dist)):
+        v.fail("curves.distance_m", dist[:4], "a distance rising from 0")
+    if not math.isclose(dist[-1], d_T, rel_tol=REL_TOL, abs_tol=1e-12):
+        v.fail("curves.distance_m", dist[-1], f"a last value equal to d_T_m = {d_T!r}")
+    if any(b < a for a, b in itertools.pairwise(cov)) or cov[0] < 0:
+        v.fail("curves.coverage_m2", cov[:4], "a known area rising from >= 0")
+    if cov[-1] > area * (1 + REL_TOL):
+        v.fail("curves.coverage_m2", cov[-1], f"at most map.interior_area_m2 = {area!r}")
+    if "known_whole_interior_fraction" in doc:
+        expect = doc["known_whole_interior_fraction"] * area
+        if not math.isclose(cov[-1], expect, rel_tol=1e-6, abs_tol=1e-9):
+            v.fail(
+                "curves.coverage_m2",
+                cov[-1],
+                f"a last value equal to known_whole_interior_fraction x interior_area_m2 = "
+                f"{expect!r}",
+            )
+    if min(arrays["frontier_cells"]) < 0:
+        v.fail("curves.frontier_cells", min(arrays["frontier_cells"]), "counts >= 0")
+
+
+def _is_number(x: Any) -> typing.TypeGuard[float]:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _is_int(x: Any) -> typing.TypeGuard[int]:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+class _Validator:
+    """Reads typed values out of a document, raising :class:`ResultError` naming the key."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, value: Any, expected: str) -> typing.NoReturn:
+        where = f" {key}" if key else ""
+        raise ResultError(
+            f"{self.source}:{where} = {short_repr(value)}; expected {expected} "
+            "(not a valid darepro result document)"
+        )
+
+    def section(self, doc: dict[str, Any], key: str, where: str = "") -> dict[str, Any]:
+        value = doc.get(key)
+        if not isinstance(value, dict):
+            self.fail(where + key, value, "a JSON object")
+        return value
+
+    def number(
+        self,
+        doc: dict[str, Any],
+        key: str,
+        lo: float = -math.inf,
+        hi: float = math.inf,
+        where: str = "",
+        default: float | None = None,
+    ) -> float:
+        value = doc.get(key, default)
+        if not (_is_number(value) and math.isfinite(value) and lo <= value <= hi):
+            self.fail(where + key, value, f"a finite number in [{lo:g}, {hi:g}]")
+        return float(value)
+
+    def integer(self, doc: dict[str, Any], key: str, lo: int, hi: float = math.inf) -> int:
+        value = doc.get(key)
+        if not (_is_int(value) and lo <= value <= hi):
+            self.fail(key, value, f"an integer in [{lo}, {hi:g}]")
+        return int(value)

@@ -18,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "fallbacks, result. Episodes that did not finish are listed on stderr.",
     )
     p.add_argument("paths", nargs="+", type=Path, metavar="PATH", help="result files or folders")
-    p.add_argument("--out", required=True, type=Path, help="output CSV file")
+    p.add_argument("--out", required=True, help="output CSV file")
     p.set_defaults(func=run)
 
 
@@ -30,8 +30,17 @@ def run(args: argparse.Namespace) -> int:
         unfinished,
         write_episodes,
     )
+    from darepro.results import ResultError, read_result, validate_result
 
-    frame = episodes_frame(find_result_files(args.paths))
+    check_output_file(args.out)
+    files = find_result_files(args.paths)
+    for f in files:
+        try:
+            doc = read_result(f)
+        except (OSError, ValueError) as exc:
+            raise ResultError(f"{f}: cannot read a result document ({exc})") from None
+        validate_result(doc, f)
+    frame = episodes_frame(files)
     write_episodes(args.out, frame)
     bad = unfinished(frame)
     if len(bad):
@@ -44,3 +53,16 @@ def run(args: argparse.Namespace) -> int:
             print(f"  {r.result}: {r.termination} after {r.steps} steps", file=sys.stderr)
     print(f"{len(frame)} episodes ({len(bad)} unfinished): {args.out}")
     return 0
+
+
+def check_output_file(path: str) -> None:
+    """Refuse an empty ``--out``, a directory, or a place where no file can be created."""
+    from darepro.errors import ConfigError
+    from darepro.results import check_writable_parent
+
+    if not path.strip():
+        raise ConfigError("--out: empty path; expected a CSV file name")
+    p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"--out: {path!r} is a directory; expected a CSV file name")
+    check_writable_parent(p.parent, "--out", p)
