@@ -8,7 +8,9 @@ one, write a function and decorate it. Each names the quoted statement of the pa
 tests (``statements`` in ``paper_values.yaml``).
 
 All statistics are over finished episodes only (unfinished ones are excluded and counted
-in the tables); a comparison with NF is paired by start location.
+in the tables); a comparison with NF is paired by start location. A claim over several rows
+(environments, estimators, methods) is skipped when every row is empty and fails when some
+are: a row without finished episodes never passes.
 """
 
 from __future__ import annotations
@@ -106,6 +108,7 @@ def _vs_nf(run: Run, method: Method, sign: float) -> Outcome:
         c = paired(run.frame, run.cfg, method, env, "same")
         if c is None or c.n == 0:
             parts.append(f"{env}: no paired episodes")
+            ok = False  # an empty row never passes (skip when every row is empty)
             continue
         seen += 1
         ok &= sign * c.mean > 0
@@ -149,6 +152,7 @@ def d_T_rises_with_lambda(run: Run) -> Outcome:
         s = series[(series["gain"] == gain) & (series["lambda_m"] >= 0) & (series["n"] > 0)]
         if len(s) < 2:
             parts.append(f"{gain}: fewer than 2 values of λ >= 0 with data")
+            ok = False
             continue
         seen += 1
         means = s["mean"].to_numpy()
@@ -230,6 +234,7 @@ def clutter_lengthens_every_method(run: Run) -> Outcome:
         ]
         if not all(math.isfinite(v) for v in means):
             parts.append(f"{m.planner.upper()}: a row has no finished episodes")
+            ok = False
             continue
         seen += 1
         ok &= means[1] > means[0] and means[2] > means[0]

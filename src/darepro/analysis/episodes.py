@@ -13,7 +13,9 @@ A row identifies its episode by its fields, never by the directory it was found 
 * ``start``: the result's start index (its ``start`` tag must agree when both are there).
 
 ``finished`` is False for an episode whose ``termination`` is not
-``no_reachable_frontier``: its ``d_T_m`` is that of an unfinished exploration. Tables and
+``no_reachable_frontier``, or whose result says ``explored: false`` (it ended knowing less
+than 99% of the interior: ``darepro.sim.episode.EXPLORED_THRESHOLD``): its ``d_T_m`` is that
+of an unfinished exploration. Tables and
 figures exclude such episodes from their statistics and say so; they are never averaged
 in silently.
 """
@@ -154,7 +156,7 @@ def episode_row(doc: Mapping[str, Any], result: str) -> dict[str, Any]:
             "steps": int(doc["steps"]),
             "plans": int(doc["plans"]),
             "termination": str(doc["termination"]),
-            "finished": doc["termination"] == FINISHED,
+            "finished": doc["termination"] == FINISHED and doc.get("explored", True) is True,
             "known_interior_fraction": float(doc["known_interior_fraction"]),
             "fallbacks": int(doc["fallbacks"]),
             "result": result,

@@ -46,11 +46,16 @@ def run(args: argparse.Namespace) -> int:
     if len(bad):
         print(
             f"darepro: warning: {len(bad)} of {len(frame)} episodes did not finish "
-            "(termination is not no_reachable_frontier); tables exclude and flag them:",
+            "(termination is not no_reachable_frontier, or less than 99% of the interior "
+            "known); tables exclude and flag them:",
             file=sys.stderr,
         )
         for r in bad.itertuples():
-            print(f"  {r.result}: {r.termination} after {r.steps} steps", file=sys.stderr)
+            print(
+                f"  {r.result}: {r.termination} after {r.steps} steps, "
+                f"{r.known_interior_fraction:.1%} of the start's component known",
+                file=sys.stderr,
+            )
     print(f"{len(frame)} episodes ({len(bad)} unfinished): {args.out}")
     return 0
 

@@ -33,7 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
     world = load_world(args.map, EpisodeConfig())
-    info = map_info(world)
+    starts = start_cells(world, args.map)
+    info = map_info(world, starts)
     if args.json:
         print(json.dumps(info.to_mapping(), indent=2))
     else:
@@ -52,8 +53,24 @@ def run(args: argparse.Namespace) -> int:
             f"passages          {ok} (core components {info.passages.core_components}, "
             f"stranded cells {info.passages.stranded_cells})"
         )
+        if world.walls.duplicates_dropped:
+            print(f"duplicates        {world.walls.duplicates_dropped} repeated segments dropped")
+        print(f"unreachable       {len(info.unreachable)} interior components hold no start")
+        for r in info.unreachable:
+            print(f"  {r.area_m2:.2f} m2 ({r.cells} cells) at x={r.xy_m[0]:g}, y={r.xy_m[1]:g}")
+        print(
+            f"grid_gaps         {len(info.grid_gaps)} places where a gap between walls is "
+            "narrower than the grid"
+        )
+        for r in info.grid_gaps:
+            what = (
+                f"one free face split into {r.parts} raster components"
+                if r.parts > 1
+                else "an interior the walls leave open, closed by the cells"
+            )
+            print(f"  {what}, {r.area_m2:.2f} m2 at x={r.xy_m[0]:g}, y={r.xy_m[1]:g}")
     if args.picture is not None:
         from darepro.analysis.fig_maps import map_picture
 
-        map_picture(world, start_cells(world, args.map), args.picture)
+        map_picture(world, starts, args.picture)
     return 0

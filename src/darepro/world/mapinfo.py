@@ -16,6 +16,12 @@ All figures are computed from the ground-truth raster (:class:`~darepro.world.tr
   :func:`count_dead_ends`); a room with one door counts as one dead end.
 * passages (:func:`passage_report`): a square of 2 x 2 cells (0.5 m), moved one cell at a time
   along the axes, must reach every part of the interior.
+* ``unreachable``: interior components that hold no start location (sealed pockets; an
+  episode from any start never sees them).
+* ``grid_gaps`` (:func:`grid_gaps`): where the raster and the geometry disagree because a
+  gap between walls is narrower than the grid can represent: a free face of the walls whose
+  interior the raster splits into several components (a door the cells close), and interior
+  components that lie in no closed face (an opening in the outer wall that the cells close).
 """
 
 from __future__ import annotations
@@ -64,6 +70,29 @@ class PassageReport:
 
 
 @dataclass(frozen=True)
+class Region:
+    """A part of the interior, for reports: its size and one of its cells' centres.
+
+    Parameters
+    ----------
+    cells : int
+        Interior cells.
+    area_m2 : float
+        Their area, square metres.
+    xy_m : tuple of float
+        Centre of the region's first cell in row-major order, metres.
+    parts : int
+        Raster components it consists of (1 for a component).
+
+    """
+
+    cells: int
+    area_m2: float
+    xy_m: tuple[float, float]
+    parts: int = 1
+
+
+@dataclass(frozen=True)
 class MapInfo:
     """Summary figures of one map (see the module docstring); units in the names."""
 
@@ -80,14 +109,16 @@ class MapInfo:
     loops: int
     dead_ends: int
     passages: PassageReport
+    unreachable: tuple[Region, ...] = ()
+    grid_gaps: tuple[Region, ...] = ()
 
     def to_mapping(self) -> dict[str, Any]:
         """Return plain data (for JSON)."""
         return dataclasses.asdict(self)
 
 
-def map_info(world: World) -> MapInfo:
-    """Compute the :class:`MapInfo` of a world."""
+def map_info(world: World, starts: NDArray[np.int64] | None = None) -> MapInfo:
+    """Compute the :class:`MapInfo` of a world; ``starts`` (cells) finds unreachable parts."""
     xmin, ymin, xmax, ymax = world.walls.bbox
     interior = world.interior
     n_comp = int(label(interior, connectivity=2).max())
@@ -105,7 +136,81 @@ def map_info(world: World) -> MapInfo:
         loops=count_loops(interior),
         dead_ends=count_dead_ends(interior, world.frame.cell_size),
         passages=passage_report(interior),
+        unreachable=unreachable_components(world, starts) if starts is not None else (),
+        grid_gaps=grid_gaps(world),
     )
+
+
+def _region(world: World, mask: NDArray[np.bool_], parts: int = 1) -> Region:
+    first = np.unravel_index(int(np.argmax(mask)), mask.shape)
+    x, y = world.frame.center_of((int(first[0]), int(first[1]))).tolist()
+    n = int(mask.sum())
+    return Region(n, n * world.frame.cell_area, (round(x, 6), round(y, 6)), parts)
+
+
+def unreachable_components(world: World, starts: NDArray[np.int64]) -> tuple[Region, ...]:
+    """Return the interior components (8-connected) that hold none of ``starts``.
+
+    Parameters
+    ----------
+    world : World
+    starts : ndarray of shape (K, 2), int64
+        Start cells ``(row, col)``.
+
+    """
+    labels = label(world.interior, connectivity=2)
+    reached = {int(labels[int(r), int(c)]) for r, c in np.asarray(starts).reshape(-1, 2)}
+    return tuple(
+        _region(world, labels == k) for k in range(1, int(labels.max()) + 1) if k not in reached
+    )
+
+
+def grid_gaps(world: World) -> tuple[Region, ...]:
+    """Return where a gap narrower than the grid makes the raster disagree with the walls.
+
+    A closed free face of the walls (shapely ``polygonize``) whose interior cells fall into
+    several raster components is one region (``parts`` > 1: a passage the cells close
+    joins them); an interior component with no cell centre inside any closed face is one
+    region (``parts`` = 1: the walls leave an opening to the outside that the cells close).
+
+    Examples
+    --------
+    A 4 x 2 m box split by a wall with a 0.1 m door: one face, two raster rooms.
+
+    >>> from darepro.config import GridConfig
+    >>> from darepro.world.mapfile import WallMap
+    >>> from darepro.world.truth import build_world
+    >>> walls = WallMap(np.array([[0, 0, 4, 0], [4, 0, 4, 2], [4, 2, 0, 2], [0, 2, 0, 0],
+    ...                           [2, 0, 2, 0.9], [2, 1.0, 2, 2.0]]))
+    >>> [r.parts for r in grid_gaps(build_world(walls, GridConfig(), 4.5))]
+    [2]
+
+    """
+    labels = label(world.interior, connectivity=2)
+    rc = np.argwhere(world.interior)
+    if rc.size == 0:
+        return ()
+    lines = shapely.linestrings(world.walls.segments.reshape(-1, 2, 2))
+    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(shapely.union_all(lines))))
+    cell_face = np.full(len(rc), -1, dtype=np.int64)
+    if faces.size:
+        pts, hit = shapely.STRtree(faces).query(
+            shapely.points(world.frame.center_of(rc)), predicate="within"
+        )
+        cell_face[pts] = hit
+    comp = labels[rc[:, 0], rc[:, 1]]
+    out = []
+    for f in np.unique(cell_face[cell_face >= 0]):
+        in_face = cell_face == f
+        parts = np.unique(comp[in_face])
+        if parts.size > 1:
+            mask = np.zeros(world.interior.shape, dtype=bool)
+            mask[rc[in_face, 0], rc[in_face, 1]] = True
+            out.append(_region(world, mask, int(parts.size)))
+    for k in np.unique(comp):
+        if not (cell_face[comp == k] >= 0).any():
+            out.append(_region(world, labels == k))
+    return tuple(out)
 
 
 def count_loops(free: NDArray[np.bool_]) -> int:
@@ -277,9 +382,12 @@ def _path_length(path: list[tuple[int, int]]) -> float:
 __all__ = [
     "MapInfo",
     "PassageReport",
+    "Region",
     "count_dead_ends",
     "count_loops",
     "free_area_m2",
+    "grid_gaps",
     "map_info",
     "passage_report",
+    "unreachable_components",
 ]
