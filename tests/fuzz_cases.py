@@ -1,0 +1,293 @@
+"""Seeded generator of hostile map files, start files, configs and CLI arguments.
+
+Each case is a small room (a box, sometimes split by a wall with a door) written as a map
+file and then mutated the way a hostile but fair user would: a mistyped coordinate, a stray
+segment, numbers Python's ``float()`` accepts but a CSV reader should not, control
+characters in comments, repeated segments, binary junk, a far offset, a bad starts file, a
+YAML config with repeated keys or an alias bomb, an empty ``--out``. Every case knows what
+must happen: ``"error"`` (exit 2 with one ``darepro: error:`` line, naming ``line`` when
+set), ``"same"`` (exit 0 and the very result of the unmutated room), or ``"ok"`` (exit 0 and
+a result that passes :func:`darepro.results.validate_result`).
+
+Run as a script, it runs cases ``[first, first + n)`` of a seed in this process, under the
+memory cap and per-case time cap it is given, and prints one JSON line per case; the tests
+start it with ``resource.setrlimit`` in a subprocess (``tests/test_fuzz.py``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import resource
+import signal
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+BOMB = "\n".join(
+    [
+        'sensor: {n_rays: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]}',
+        *(f"x{k}: &{chr(98 + k)} [" + ",".join([f"*{chr(97 + k)}"] * 9) + "]" for k in range(8)),
+        "seed: [" + ",".join(["*i"] * 9) + "]",
+    ]
+)
+"""A YAML alias bomb: 9**9 strings once expanded (unknown keys x0.. come after seed is read
+only if the loader expands eagerly; the first error must not print the expansion)."""
+
+
+SHORT_RANGE = ["--set", "sensor.max_range_m=1.5"]
+"""A short lidar, so that the small rooms take some steps to explore."""
+
+
+@dataclass
+class Case:
+    """One fuzz case: the files to write, the arguments, and what must happen."""
+
+    name: str
+    base: str
+    files: dict[str, bytes]
+    argv: list[str]
+    expect: str  # "error", "same" or "ok"
+    line: int | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v))
+
+
+def base_room(rng: np.random.Generator) -> tuple[str, list[list[float]], tuple[float, float]]:
+    """Return a base room's key, segments and a start point inside it."""
+    w = float(rng.choice([4.0, 5.0, 7.0]))
+    h = float(rng.choice([3.0, 4.0]))
+    seg = [[0, 0, w, 0], [w, 0, w, h], [w, h, 0, h], [0, h, 0, 0]]
+    key = f"box{w:g}x{h:g}"
+    if rng.random() < 0.3:
+        x = w / 2
+        door = float(rng.choice([0.1, 1.2]))
+        seg += [[x, 0, x, 1.0], [x, 1.0 + door, x, h]]
+        key += f"_door{door:g}"
+    return key, [[float(v) for v in s] for s in seg], (0.9, 0.9)
+
+
+def _text(seg: list[list[float]], fmt: Any = _fmt) -> list[str]:
+    return [",".join(fmt(v) for v in s) for s in seg]
+
+
+def make_case(seed: int, i: int) -> Case:
+    """Return case ``i`` of ``seed`` (deterministic)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, i, 0xF022]))
+    key, seg, (sx, sy) = base_room(rng)
+    lines = _text(seg)
+    expect, line, notes = "same", None, []
+    files: dict[str, bytes] = {}
+    extra: list[str] = []
+    kind = str(
+        rng.choice(
+            [
+                "clean", "huge", "stray", "notfinite", "badnumber", "fields", "controls",
+                "crlf", "repeat", "zero", "binary", "offset", "empty", "sci", "config",
+                "starts", "cli", "prediction",
+            ]
+        )
+    )  # fmt: skip
+    k = int(rng.integers(len(lines)))
+    if kind == "huge":
+        f = int(rng.integers(4))
+        vals = lines[k].split(",")
+        vals[f] = str(rng.choice(["499000", "1e6", "8.e75", "1e300", "-1e300", "1e16"]))
+        lines[k] = ",".join(vals)
+        expect, line = "error", k + 1
+    elif kind == "stray":
+        x = float(rng.choice([3000.0, 10000.0, -60000.0]))
+        lines.append(f"{x!r},{x!r},{x + 0.5!r},{x!r}")
+        expect = "error"
+        notes.append(f"line {len(lines)}")
+    elif kind == "notfinite":
+        vals = lines[k].split(",")
+        vals[int(rng.integers(4))] = str(rng.choice(["nan", "inf", "-Infinity", "1e999"]))
+        lines[k] = ",".join(vals)
+        expect, line = "error", k + 1
+    elif kind == "badnumber":
+        vals = lines[k].split(",")
+        bad = ["5_0", "\uff15", "\u0663", "0x10", "", " ", "1e", "--1", "1.2.3", "\u00a01.0", "1d0"]
+        vals[int(rng.integers(4))] = str(rng.choice(bad))
+        lines[k] = ",".join(vals)
+        expect, line = "error", k + 1
+    elif kind == "fields":
+        n = int(rng.choice([1, 3, 5, 200_000]))
+        lines[k] = ",".join(["1.0"] * n)
+        expect, line = "error", k + 1
+    elif kind == "controls":
+        ch = str(rng.choice(["\f", "\v", "\u2028", "\x85", "\x1c", "\u2029"]))
+        lines.insert(k, f"# a comment{ch}9,9,9,9 junk")
+        if rng.random() < 0.5:  # an error after it must name the line an editor shows
+            lines.append("1.0,2.0,x,4.0")
+            expect, line = "error", len(lines)
+    elif kind == "crlf":
+        files["crlf"] = b""
+    elif kind == "repeat":
+        times = int(rng.choice([2, 50, 2000]))
+        rev = [",".join([*s.split(",")[2:], *s.split(",")[:2]]) for s in lines]
+        lines = lines + rev + lines * (times - 1)
+    elif kind == "zero":
+        lines.insert(k, "1.5,1.5,1.5,1.5")
+    elif kind == "binary":
+        files["map.csv"] = bytes(rng.integers(0, 256, int(rng.integers(1, 300)), dtype=np.uint8))
+        expect = "error"
+    elif kind == "offset":
+        off = float(rng.choice([1000.0, -7817.894, 90000.0, 2e5, 1e16]))
+        seg = [[v + off for v in s] for s in seg]
+        lines = _text(seg)
+        sx, sy = sx + off, sy + off
+        expect = "ok" if abs(off) <= 1e5 else "error"
+        if expect == "error":
+            line = 1
+    elif kind == "empty":
+        lines = [str(rng.choice(["", "# only a comment", "0,0,0,0"]))]
+        expect = "error"
+    elif kind == "sci":
+        lines = _text(seg, lambda v: f"{v:.6e}")
+    elif kind == "config":
+        choice = int(rng.integers(6))
+        cfg = [
+            "grid: {cell_size_m: 0.2}\n",
+            "grid: {cell_size_m: 0.011, margin_m: 100}\n",
+            "seed: 1\nsensor: {n_rays: 360}\nseed: 2\n",
+            BOMB + "\n",
+            "sensor: {n_rays: 1.5}\n",
+            "grid: {cell_size_m: nan}\n",
+        ][choice]
+        files["config.yaml"] = cfg.encode()
+        extra += ["--config", "{dir}/config.yaml"]
+        expect = "ok" if choice == 0 else "error"
+    elif kind == "starts":
+        choice = int(rng.integers(5))
+        body = [
+            b"x_m,y_m\n0.875,0.875\n",
+            bytes(rng.integers(128, 256, 64, dtype=np.uint8)),
+            b"x_m,y_m\n5_0,1\n",
+            b"x_m,y_m\n100,100\n",
+            b"x_m,y_m\n0.875,0.875,1\n",
+        ][choice]
+        files["map.starts.csv"] = body
+        expect = "ok" if choice == 0 else "error"
+    elif kind == "cli":
+        choice = int(rng.integers(3))
+        files["afile"] = b"x"
+        out = ["", "{dir}/afile/x", "{dir}/afile"][choice]
+        extra += ["--out", out]
+        expect = "error"
+    elif kind == "prediction":
+        far = float(rng.choice([0.0, 50.0]))
+        files["pred.csv"] = "\n".join(_text([[v + far for v in s] for s in seg])).encode()
+        extra += ["--prediction-map", "{dir}/pred.csv"]
+        expect = "ok" if far == 0 else "error"
+    text = "\n".join(lines) + "\n"
+    if kind == "crlf":
+        files.pop("crlf")
+        text = text.replace("\n", "\r\n")
+    files.setdefault("map.csv", text.encode("utf-8"))
+    start = ["--start", "0"] if kind == "starts" else [f"--start-at={sx!r},{sy!r}"]
+    argv = ["episode", "--map", "{dir}/map.csv", "--planner", "nf", *start]
+    argv += ["--max-steps", "400", "--quiet", *SHORT_RANGE]
+    if "--out" not in extra:
+        argv += ["--out", "{dir}/out"]
+    return Case(f"{seed}:{i}:{kind}", key, files, argv + extra, expect, line, notes)
+
+
+def run_case(case: Case, time_cap_s: float, baselines: dict[str, Any]) -> dict[str, Any]:
+    """Run one case in this process; return its outcome (``ok`` False with a reason)."""
+    from darepro.cli import main
+    from darepro.results import read_result, validate_result
+
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, data in case.files.items():
+            (Path(tmp) / name).write_bytes(data)
+        argv = [a.replace("{dir}", tmp) for a in case.argv]
+        err, out = io.StringIO(), io.StringIO()
+        t0 = time.perf_counter()
+        signal.setitimer(signal.ITIMER_REAL, time_cap_s)
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+                rc = main(argv)
+        except BaseException as exc:
+            return _fail(case, f"escaped {type(exc).__name__}: {str(exc)[:200]}")
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        seconds = time.perf_counter() - t0
+        stderr = err.getvalue().replace(tmp, "{dir}")
+        if rc == 2:
+            lines = stderr.strip().splitlines()
+            if len(lines) != 1 or not lines[0].startswith("darepro: error: "):
+                return _fail(case, f"exit 2 without one error line: {stderr[:300]!r}")
+            if len(lines[0]) > 600:
+                return _fail(case, f"error line of {len(lines[0])} characters")
+            if case.expect != "error":
+                return _fail(case, f"refused a valid input: {lines[0]}")
+            if case.line is not None and f"map.csv:{case.line}:" not in lines[0]:
+                return _fail(case, f"error does not name line {case.line}: {lines[0]}")
+            return {"case": case.name, "ok": True, "rc": 2, "s": round(seconds, 3)}
+        if rc != 0:
+            return _fail(case, f"exit status {rc}: {stderr[:300]!r}")
+        if case.expect == "error":
+            return _fail(case, "accepted a bad input")
+        path = Path(tmp) / "out" / "result.json"
+        doc = read_result(path)
+        try:
+            validate_result(doc, "result.json")
+        except Exception as exc:
+            return _fail(case, f"invalid result: {exc}")
+        got = (doc["d_T_m"], doc["steps"], doc["termination"], doc["known_interior_fraction"])
+        if case.expect == "same":
+            want = baselines.get(case.base)
+            if want is not None and tuple(want) != got:
+                return _fail(case, f"result {got} differs from the clean room's {want}")
+        return {"case": case.name, "ok": True, "rc": 0, "s": round(seconds, 3), "got": got}
+
+
+def _fail(case: Case, why: str) -> dict[str, Any]:
+    return {"case": case.name, "ok": False, "why": why}
+
+
+def _timeout(signum: int, frame: Any) -> None:
+    raise TimeoutError("past the per-case time cap")
+
+
+def main(argv: list[str]) -> int:
+    """``fuzz_cases.py SEED FIRST N TIME_CAP_S MEMORY_CAP_BYTES``: one JSON line per case."""
+    seed, first, n = int(argv[0]), int(argv[1]), int(argv[2])
+    time_cap, mem_cap = float(argv[3]), int(argv[4])
+    resource.setrlimit(resource.RLIMIT_AS, (mem_cap, mem_cap))
+    signal.signal(signal.SIGALRM, _timeout)
+    baselines: dict[str, Any] = {}
+    for i in range(first, first + n):
+        case = make_case(seed, i)
+        if case.expect == "same" and case.base not in baselines:
+            clean = make_case_clean(seed, i)
+            res = run_case(clean, time_cap, {})
+            if res.get("ok") and "got" in res:
+                baselines[case.base] = res["got"]
+        print(json.dumps(run_case(case, time_cap, baselines)), flush=True)
+    return 0
+
+
+def make_case_clean(seed: int, i: int) -> Case:
+    """The unmutated room of case ``i`` (its baseline)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, i, 0xF022]))
+    key, seg, (sx, sy) = base_room(rng)
+    files = {"map.csv": ("\n".join(_text(seg)) + "\n").encode()}
+    argv = ["episode", "--map", "{dir}/map.csv", "--planner", "nf", f"--start-at={sx!r},{sy!r}"]
+    argv += ["--max-steps", "400", "--quiet", *SHORT_RANGE, "--out", "{dir}/out"]
+    return Case(f"{seed}:{i}:baseline", key, files, argv, "ok")
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    sys.exit(main(sys.argv[1:]))
