@@ -93,7 +93,7 @@ def make_case(seed: int, i: int) -> Case:
             [
                 "clean", "huge", "stray", "notfinite", "badnumber", "fields", "controls",
                 "crlf", "repeat", "zero", "binary", "offset", "empty", "sci", "config",
-                "starts", "cli", "prediction",
+                "starts", "cli", "prediction", "startat",
             ]
         )
     )  # fmt: skip
@@ -189,6 +189,9 @@ def make_case(seed: int, i: int) -> Case:
         files["pred.csv"] = "\n".join(_text([[v + far for v in s] for s in seg])).encode()
         extra += ["--prediction-map", "{dir}/pred.csv"]
         expect = "ok" if far == 0 else "error"
+    elif kind == "startat":
+        sx = float(rng.choice([1e300, -1e9, 60.0, float("nan")]))
+        expect = "error"
     text = "\n".join(lines) + "\n"
     if kind == "crlf":
         files.pop("crlf")

@@ -29,6 +29,7 @@ from darepro.results import (
 from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, StepRecord
 from darepro.sim.planners import get_planner
 from darepro.world import load_world
+from darepro.world.mapfile import parse_number
 from darepro.world.starts import start_cells
 from darepro.world.truth import World
 
@@ -175,7 +176,10 @@ def _parse_xy(text: str) -> tuple[float, float]:
     try:
         if len(parts) != 2:
             raise ValueError
-        x, y = float(parts[0]), float(parts[1])
+        xs, ys = parse_number(parts[0]), parse_number(parts[1])
+        if xs is None or ys is None:
+            raise ValueError
+        x, y = xs, ys
     except ValueError:
         raise ConfigError(
             f"--start-at: expected X,Y in metres (for example 3.5,2.0), got {text!r}"
@@ -191,6 +195,12 @@ def resolve_start(
     """Return the start cell and its index (None for ``--start-at``), validated."""
     if start_at is not None:
         x, y = _parse_xy(start_at)
+        x0, x1, y0, y1 = world.frame.extent_xy
+        if not (x0 <= x < x1 and y0 <= y < y1):
+            raise ConfigError(
+                f"--start-at {x:g},{y:g}: outside the grid of {map_path} (x {x0:g} to {x1:g}, "
+                f"y {y0:g} to {y1:g} m); expected a point inside the walls"
+            )
         cell = tuple(int(v) for v in world.frame.cell_of((x, y)))
         return world.check_start((cell[0], cell[1]), what=f"--start-at {x},{y}:"), None
     k = 0 if start is None else start
