@@ -151,7 +151,7 @@ def sweep_orphans(out: Path, record: Path | None) -> list[Path]:
         The files removed.
 
     """
-    patterns = [out / f".{glob.escape('result.json')}.*.tmp"]
+    patterns = [Path(glob.escape(str(out))) / ".result.json.*.tmp"]
     if record is not None:
         patterns.append(
             Path(glob.escape(str(record.parent))) / f".{glob.escape(record.name)}.*.part"
