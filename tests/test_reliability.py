@@ -423,3 +423,18 @@ def test_the_cli_refuses_an_empty_aggregate_out(tmp_path, capsys, real_result):
     write(tmp_path / "r" / "result.json", json.dumps(real_result))
     rc, _, err = run_cli(capsys, "aggregate", str(tmp_path / "r"), "--out", "")
     assert rc == 2 and "--out: empty path" in one_error_line(err)
+
+
+def test_the_issues_box_far_from_the_origin_is_flagged_as_not_explored(tmp_path, capsys):
+    # its wall lies 0.7 mm from a cell edge: the conservative map cannot certify the cells
+    ox, oy = -7817.894, -8697.249
+    box = [(0, 0, 5, 0), (5, 0, 5, 5), (5, 5, 0, 5), (0, 5, 0, 0)]
+    text = "\n".join(",".join(repr(v + (ox, oy)[i % 2]) for i, v in enumerate(s)) for s in box)
+    m = write(tmp_path / "far.csv", text + "\n")
+    out = tmp_path / "ep"
+    args = ["episode", "--map", str(m), "--start-at=-7815.5,-8694.5", "--out", str(out)]
+    rc, _, err = run_cli(capsys, *args, "--planner", "nf", "--quiet")
+    doc = read_result(out / "result.json")
+    assert rc == 0 and doc["termination"] == "no_reachable_frontier"
+    assert doc["known_whole_interior_fraction"] < 0.99 and doc["explored"] is False
+    assert "did not explore the map" in err
