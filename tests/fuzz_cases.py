@@ -4,10 +4,11 @@ Each case is a small room (a box, sometimes split by a wall with a door) written
 file and then mutated the way a hostile but fair user would: a mistyped coordinate, a stray
 segment, numbers Python's ``float()`` accepts but a CSV reader should not, control
 characters in comments, repeated segments, binary junk, a far offset, a bad starts file, a
-YAML config with repeated keys or an alias bomb, an empty ``--out``. Every case knows what
-must happen: ``"error"`` (exit 2 with one ``darepro: error:`` line, naming ``line`` when
-set), ``"same"`` (exit 0 and the very result of the unmutated room), or ``"ok"`` (exit 0 and
-a result that passes :func:`darepro.results.validate_result`).
+YAML config with repeated keys, an alias bomb or random keys and values, an empty
+``--out``. Every case knows what must happen: ``"error"`` (exit 2 with one
+``darepro: error:`` line, naming ``line`` when set), ``"same"`` (exit 0 and the very result
+of the unmutated room), ``"ok"`` (exit 0 and a result that passes
+:func:`darepro.results.validate_result`) or ``"any"`` (one of the two).
 
 Run as a script, it runs cases ``[first, first + n)`` of a seed in this process, under the
 memory cap and per-case time cap it is given, and prints one JSON line per case; the tests
@@ -53,7 +54,7 @@ class Case:
     base: str
     files: dict[str, bytes]
     argv: list[str]
-    expect: str  # "error", "same" or "ok"
+    expect: str  # "error", "same", "ok" or "any" (an error or a valid result)
     line: int | None = None
     notes: list[str] = field(default_factory=list)
 
@@ -93,7 +94,7 @@ def make_case(seed: int, i: int) -> Case:
             [
                 "clean", "huge", "stray", "notfinite", "badnumber", "fields", "controls",
                 "crlf", "repeat", "zero", "binary", "offset", "empty", "sci", "config",
-                "starts", "cli", "prediction", "startat",
+                "starts", "cli", "prediction", "startat", "randconfig",
             ]
         )
     )  # fmt: skip
@@ -189,6 +190,9 @@ def make_case(seed: int, i: int) -> Case:
         files["pred.csv"] = "\n".join(_text([[v + far for v in s] for s in seg])).encode()
         extra += ["--prediction-map", "{dir}/pred.csv"]
         expect = "ok" if far == 0 else "error"
+    elif kind == "randconfig":
+        files["config.yaml"], expect = random_config(rng)
+        extra += ["--config", "{dir}/config.yaml"]
     elif kind == "startat":
         sx = float(rng.choice([1e300, -1e9, 60.0, float("nan")]))
         expect = "error"
@@ -203,6 +207,38 @@ def make_case(seed: int, i: int) -> Case:
     if "--out" not in extra:
         argv += ["--out", "{dir}/out"]
     return Case(f"{seed}:{i}:{kind}", key, files, argv + extra, expect, line, notes)
+
+
+CONFIG_KEYS = [
+    "seed", "max_steps", "grid.cell_size_m", "grid.margin_m", "grid.max_cells",
+    "sensor.n_rays", "sensor.max_range_m", "path.clearance_cap_cells", "path.local_margin_m",
+    "prediction.window_m", "prediction.c_p_cells", "planner.name", "sensor.n_ray",
+    "grid", "nosuch.key",
+]  # fmt: skip
+CONFIG_VALUES = [
+    "0", "-1", "1", "7", "1.5", "0.3", "1e9", "-1e300", "inf", ".inf", "-.inf", ".nan", "nan",
+    "abc", "''", "[]", "[1, 2]", "{}", "{a: 1}", "null", "true", "'5'", "0x10", "5_0", "1e400",
+    "2017-01-01", "!!binary aGVsbG8=", "&x 3", "*undefined", "{{", ":", "- a",
+]  # fmt: skip
+
+
+def random_config(rng: np.random.Generator) -> tuple[bytes, str]:
+    """Return a YAML config setting one or two random keys to random values, and ``any``.
+
+    Values that would make a legitimate but slow episode (cells under 0.1 m) are not drawn.
+    """
+    lines = []
+    for _ in range(int(rng.integers(1, 3))):
+        key = str(rng.choice(CONFIG_KEYS))
+        value = str(rng.choice(CONFIG_VALUES))
+        if key == "grid.cell_size_m" and value in ("0.3", "1.5", "7"):
+            value = "0.3"
+        parts = key.split(".")
+        if len(parts) == 2:
+            lines.append(f"{parts[0]}: {{{parts[1]}: {value}}}")
+        else:
+            lines.append(f"{key}: {value}")
+    return ("\n".join(lines) + "\n").encode(), "any"
 
 
 def run_case(case: Case, time_cap_s: float, baselines: dict[str, Any]) -> dict[str, Any]:
@@ -232,7 +268,7 @@ def run_case(case: Case, time_cap_s: float, baselines: dict[str, Any]) -> dict[s
                 return _fail(case, f"exit 2 without one error line: {stderr[:300]!r}")
             if len(lines[0]) > 600:
                 return _fail(case, f"error line of {len(lines[0])} characters")
-            if case.expect != "error":
+            if case.expect not in ("error", "any"):
                 return _fail(case, f"refused a valid input: {lines[0]}")
             if case.line is not None and f"map.csv:{case.line}:" not in lines[0]:
                 return _fail(case, f"error does not name line {case.line}: {lines[0]}")
