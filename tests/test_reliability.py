@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 import time
 import tracemalloc
 from pathlib import Path
@@ -212,7 +213,7 @@ def test_bad_output_paths_fail_before_the_first_step(
     args = ["episode", "--map", str(m), "--start-at", "1,1", "--out", out, *extra, *FAST]
     rc, _, err = run_cli(capsys, *[a.replace("{tmp}", str(tmp_path)) for a in args])
     assert rc == 2
-    assert __import__("re").search(message, one_error_line(err))
+    assert re.search(message, one_error_line(err))
     assert not (tmp_path / "o").exists()
 
 
@@ -438,3 +439,23 @@ def test_the_issues_box_far_from_the_origin_is_flagged_as_not_explored(tmp_path,
     assert rc == 0 and doc["termination"] == "no_reachable_frontier"
     assert doc["known_whole_interior_fraction"] < 0.99 and doc["explored"] is False
     assert "did not explore the map" in err
+
+
+@pytest.mark.parametrize(
+    ("picture", "message"),
+    [
+        ("{tmp}/README.md/x.png", r"--picture: cannot create '.*README\.md/x\.png'"),
+        ("{tmp}/x.jpg", r"expected a file name ending in \.png, \.pdf or \.svg"),
+        ("", r"expected a file name ending in"),
+    ],
+)
+def test_map_info_checks_its_picture_path_before_reading_the_map(
+    tmp_path, capsys, picture, message
+):
+    write(tmp_path / "README.md", "x")
+    missing = tmp_path / "no-such-map.csv"  # the path check comes first
+    rc, _, err = run_cli(
+        capsys, "map-info", str(missing), "--picture", picture.replace("{tmp}", str(tmp_path))
+    )
+    assert rc == 2
+    assert re.search(message, one_error_line(err))

@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 
 from darepro.config import EpisodeConfig
+from darepro.errors import ConfigError
+from darepro.results import check_writable_parent
 from darepro.world import load_world
 from darepro.world.mapinfo import map_info
 from darepro.world.starts import start_cells
@@ -32,6 +34,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
+    if args.picture is not None:
+        if Path(args.picture).suffix.lower() not in (".png", ".pdf", ".svg"):
+            raise ConfigError(
+                f"--picture: {str(args.picture)!r}; expected a file name ending in .png, "
+                ".pdf or .svg"
+            )
+        if Path(args.picture).is_dir():
+            raise ConfigError(f"--picture: {str(args.picture)!r} is a directory")
+        check_writable_parent(Path(args.picture).parent, "--picture", Path(args.picture))
     world = load_world(args.map, EpisodeConfig())
     starts = start_cells(world, args.map)
     info = map_info(world, starts)
