@@ -55,3 +55,67 @@ def test_fuzz_every_case_ends_in_an_error_or_a_correct_result():
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_fuzz_many(seed):
     check(run_fuzz(seed=seed, n=MANY_CASES, timeout_s=3600))
+
+
+RESULT_VALUES = [None, True, 0, -1, 1.5, 1e9, -1e9, "nan", "inf", "", "x", [], {}, [1.0], 7]
+
+
+def _paths(doc, prefix=()):
+    """Every key path of a JSON document (lists of numbers are leaves)."""
+    for key, value in doc.items():
+        yield (*prefix, key)
+        if isinstance(value, dict):
+            yield from _paths(value, (*prefix, key))
+
+
+def test_fuzz_tampered_results_end_in_an_error_or_a_table_of_valid_rows(tmp_path, capsys):
+    """200 random edits of a real result.json through ``darepro aggregate``: exit 2 with one
+    line naming the file, or exit 0 with a row whose numbers are those of a valid result."""
+    import copy
+
+    import numpy as np
+
+    from darepro.cli import main
+    from darepro.results import read_result
+
+    box = tmp_path / "box.csv"
+    box.write_text("0,0,5,0\n5,0,5,4\n5,4,0,4\n0,4,0,0\n")
+    args = ["--planner", "nf", "--quiet", "--set", "sensor.max_range_m=1.5", "--tag", "start=0"]
+    assert (
+        main(["episode", "--map", str(box), "--start-at", "1,1", "--out", str(tmp_path), *args])
+        == 0
+    )
+    real = read_result(tmp_path / "result.json")
+    paths = sorted(_paths(real))
+    rng = np.random.default_rng(15)
+    outcomes = {0: 0, 2: 0}
+    for i in range(200):
+        doc = copy.deepcopy(real)
+        for _ in range(int(rng.integers(1, 3))):
+            path = paths[int(rng.integers(len(paths)))]
+            node = doc
+            for key in path[:-1]:
+                node = node[key] if isinstance(node, dict) else {}
+            if not isinstance(node, dict):
+                continue
+            if rng.random() < 0.2:
+                node.pop(path[-1], None)
+            else:
+                node[path[-1]] = RESULT_VALUES[int(rng.integers(len(RESULT_VALUES)))]
+        f = tmp_path / "r" / f"{i}" / "result.json"
+        f.parent.mkdir(parents=True)
+        f.write_text(json.dumps(doc))
+        out = tmp_path / f"e{i}.csv"
+        rc = main(["aggregate", str(f.parent), "--out", str(out)])
+        err = capsys.readouterr().err
+        assert rc in (0, 2), (i, err)
+        outcomes[rc] += 1
+        if rc == 2:
+            lines = err.strip().splitlines()
+            assert len(lines) == 1 and lines[0].startswith("darepro: error: "), err
+            assert str(f) in lines[0] or str(f.parent) in lines[0], lines[0]
+            assert not out.exists()
+        else:
+            row = out.read_text().splitlines()[1].split(",")
+            assert float(row[7]) == real["d_T_m"] and int(row[8]) == real["steps"], (i, row)
+    assert outcomes[0] > 0 and outcomes[2] > 100

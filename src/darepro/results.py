@@ -226,10 +226,27 @@ def validate_result(doc: Any, source: str | Path) -> None:
     planner = v.section(config, "planner", "config.")
     if not isinstance(planner.get("name"), str):
         v.fail("config.planner.name", planner.get("name"), "a planner name")
+    params = planner.get("params")
+    if params is not None and not isinstance(params, dict):
+        v.fail("config.planner.params", params, "a JSON object or null")
+    if planner["name"] == "ig":
+        params = params or {}
+        v.number(params, "lambda_m", where="config.planner.params.")
+        if not isinstance(params.get("gain"), str):
+            v.fail("config.planner.params.gain", params.get("gain"), "a gain estimator name")
+    tags = doc.get("tags", {})
+    if not isinstance(tags, dict) or not all(
+        isinstance(k, str) and isinstance(t, str) for k, t in tags.items()
+    ):
+        v.fail("tags", tags, "a JSON object of strings")
+    if "start" in tags and not (tags["start"].isascii() and tags["start"].isdigit()):
+        v.fail("tags.start", tags["start"], "a start index")
     map_ = v.section(doc, "map")
     area = v.number(map_, "interior_area_m2", lo=0.0, where="map.")
     if not isinstance(map_.get("path"), str):
         v.fail("map.path", map_.get("path"), "the map file's path")
+    if map_.get("prediction_map") is not None and not isinstance(map_["prediction_map"], str):
+        v.fail("map.prediction_map", map_["prediction_map"], "a map file's path or null")
     start = v.section(doc, "start")
     index = start.get("index")
     if index is not None and not (_is_int(index) and index >= 0):
