@@ -95,7 +95,7 @@ def test_fuzz_tampered_results_end_in_an_error_or_a_table_of_valid_rows(tmp_path
             path = paths[int(rng.integers(len(paths)))]
             node = doc
             for key in path[:-1]:
-                node = node[key] if isinstance(node, dict) else {}
+                node = node.get(key) if isinstance(node, dict) else None
             if not isinstance(node, dict):
                 continue
             if rng.random() < 0.2:
