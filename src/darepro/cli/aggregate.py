@@ -15,7 +15,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Read result.json files (or directories searched recursively for them) "
         "and write one CSV row per episode: truth, prediction, planner, gain, lambda_m, c_p, "
         "start, d_T_m, steps, plans, termination, finished, known_interior_fraction, "
-        "fallbacks, result. Episodes that did not finish are listed on stderr.",
+        "fallbacks, result. Every file is first validated (darepro.results.validate_result); "
+        "one that fails stops the command, naming it. Episodes that did not finish (or "
+        "explored less than 99%% of the interior) are listed on stderr.",
     )
     p.add_argument("paths", nargs="+", type=Path, metavar="PATH", help="result files or folders")
     p.add_argument("--out", required=True, help="output CSV file")
