@@ -530,3 +530,21 @@ def test_a_robot_in_a_cell_turned_occupied_may_plan_out_of_it():
     m.grid[nxt] = UNKNOWN
     with pytest.raises(PlannerContractError, match="leaves the known free cells"):
         check_decision(Decision(nxt, np.array([ctx.robot, nxt]), 0.0), ctx, "t")
+
+
+def test_line_of_sight_results_pass_result_validation(tmp_path):
+    # Line-of-sight legs are up to waypoint_spacing_cells long (longer than a diagonal
+    # cell move) or much shorter: aggregate's d_T-versus-steps bound must follow the motion.
+    from darepro.results import result_document, validate_result
+
+    w, start = world_of("l_room_with_door")
+    cfg = dataclasses.replace(_config(motion="line_of_sight", connectivity=4), max_steps=3000)
+    res = run_episode(w, start, cfg)
+    doc = result_document(res, w, start, cfg)
+    validate_result(doc, tmp_path / "result.json")
+    cells = dataclasses.replace(cfg, protocol=ProtocolConfig())
+    with pytest.raises(Exception, match="d_T_m"):
+        bad = result_document(res, w, start, cells)
+        bad["d_T_m"] = res.steps * w.frame.cell_size * 1.6
+        bad["curves"]["distance_m"][-1] = bad["d_T_m"]
+        validate_result(bad, tmp_path / "result.json")

@@ -20,10 +20,17 @@ from darepro.recording import (
     record_episode,
     recording_config,
 )
-from darepro.results import result_document, write_result
-from darepro.sim.episode import Episode, StepRecord
+from darepro.results import (
+    check_output_dir,
+    check_writable_parent,
+    result_document,
+    sweep_orphans,
+    write_result,
+)
+from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, StepRecord
 from darepro.sim.planners import get_planner
 from darepro.world import load_world
+from darepro.world.mapfile import parse_number
 from darepro.world.starts import start_cells
 from darepro.world.truth import World
 
@@ -88,7 +95,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a label stored in result.json under 'tags' (repeatable)",
     )
     p.add_argument("--max-steps", type=int, default=None, help="step budget")
-    p.add_argument("--out", required=True, type=Path, help="output directory for result.json")
+    p.add_argument("--out", required=True, help="output directory for result.json")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     rec = p.add_argument_group("recording (see README, Recordings)")
     rec.add_argument(
@@ -174,7 +181,10 @@ def _parse_xy(text: str) -> tuple[float, float]:
     try:
         if len(parts) != 2:
             raise ValueError
-        x, y = float(parts[0]), float(parts[1])
+        xs, ys = parse_number(parts[0]), parse_number(parts[1])
+        if xs is None or ys is None:
+            raise ValueError
+        x, y = xs, ys
     except ValueError:
         raise ConfigError(
             f"--start-at: expected X,Y in metres (for example 3.5,2.0), got {text!r}"
@@ -194,6 +204,12 @@ def resolve_start(
     """Return the start cell and its index (None for ``--start-at``), validated."""
     if start_at is not None:
         x, y = _parse_xy(start_at)
+        x0, x1, y0, y1 = world.frame.extent_xy
+        if not (x0 <= x < x1 and y0 <= y < y1):
+            raise ConfigError(
+                f"--start-at {x:g},{y:g}: outside the grid of {map_path} (x {x0:g} to {x1:g}, "
+                f"y {y0:g} to {y1:g} m); expected a point inside the walls"
+            )
         cell = tuple(int(v) for v in world.frame.cell_of((x, y)))
         return world.check_start((cell[0], cell[1]), what=f"--start-at {x},{y}:"), None
     k = 0 if start is None else start
@@ -325,6 +341,8 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
         record = None
         if args.record is not None:
             record = check_record_path(for_start(str(args.record), k))
+            check_writable_parent(record.parent, "--record", record)
+        out = check_output_dir(for_start(str(args.out), k), "--out")
         jobs.append(
             EpisodeJob(
                 start=cell,
@@ -333,7 +351,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
                 world=world,
                 prediction_map=pred_path,
                 prediction_world=pred_world,
-                out=Path(for_start(str(args.out), k)),
+                out=out,
                 record=record,
                 tags={key: for_start(value, k) for key, value in tags.items()},
             )
@@ -367,6 +385,8 @@ def run_job(
     start_at: str | None = None,
 ) -> None:
     """Run one planned episode, write its ``result.json`` (and recording) and report it."""
+    for orphan in sweep_orphans(job.out, job.record):
+        print(f"darepro: removed {orphan}, left by a killed run", file=sys.stderr)
     episode = Episode(job.world, job.start, config, job.prediction_world)
     progress = Progress(job.world, disable=quiet)
     pred = str(job.prediction_map) if job.prediction_map is not None else None
@@ -389,3 +409,12 @@ def run_job(
         f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}",
         flush=True,
     )
+    if not res.explored:
+        print(
+            f"darepro: warning: the episode ended knowing {res.known_interior_fraction:.1%} of "
+            f"the start's interior component and {res.known_whole_interior_fraction:.1%} of "
+            f"the whole interior of {job.map_path}, below {EXPLORED_THRESHOLD:.0%}: it did not "
+            "explore the map (see 'darepro map-info' for unreachable parts and narrow passages)",
+            file=sys.stderr,
+            flush=True,
+        )
