@@ -184,7 +184,8 @@ def validate_result(doc: Any, source: str | Path) -> None:
     fraction in [0, 1], and ``explored`` agreeing with them); ``d_T_m`` between ``steps``
     straight and ``steps`` diagonal moves of one cell (``config.grid.cell_size_m``, default
     0.25 m), or, with ``protocol.motion: line_of_sight``, at most ``steps`` legs of
-    ``protocol.waypoint_spacing_cells``; the curves of equal length, ``distance_m`` rising from 0 to ``d_T_m``,
+    ``protocol.waypoint_spacing_cells``; the curves of equal length, ``distance_m`` rising
+    from 0 to ``d_T_m``,
     ``coverage_m2`` rising within [0, ``map.interior_area_m2``] (its last value that area
     times ``known_whole_interior_fraction`` when recorded), ``frontier_cells`` >= 0; the
     start index an integer >= 0 or null; ``c_p_cells`` >= 0 or ``inf``.
