@@ -3,53 +3,92 @@
 Each subcommand lives in its own module with a ``register(subparsers)`` function; a bad
 input ends with a one-line ``darepro: error: ...`` message and exit status 2, and nothing
 half-written is left behind.
+
+Subcommand modules are imported lazily: :data:`COMMANDS` names each one by its module
+path, and only the module of the command being run is imported (``darepro --help`` and
+``darepro --version`` import none), so that a quick command does not wait for NumPy,
+numba, Rerun or the simulator. ``benchmarks/bench_cli_imports.py`` measures it.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 
 from darepro import __version__
-from darepro.cli import (
-    aggregate,
-    check,
-    episode,
-    fig_maps,
-    make_clutter,
-    make_figure,
-    make_map,
-    make_table,
-    map_info,
-    planners,
-    report,
-    snapshot,
-    view,
-    write_config,
-)
 from darepro.errors import DareproError
 
-COMMANDS = [
-    episode,
-    planners,
-    make_map,
-    map_info,
-    make_clutter,
-    fig_maps,
-    view,
-    snapshot,
-    write_config,
-    aggregate,
-    make_table,
-    make_figure,
-    report,
-    check,
+COMMANDS: list[tuple[str, str, str]] = [
+    # (subcommand, module with register(subparsers) and run(args), one-line help)
+    ("episode", "darepro.cli.episode", "run one exploration episode"),
+    ("planners", "darepro.cli.planners", "list the registered planners and their parameters"),
+    (
+        "make-map",
+        "darepro.cli.make_map",
+        "generate an environment (office, cave, maze) and its start locations",
+    ),
+    (
+        "map-info",
+        "darepro.cli.map_info",
+        "print a map's bounding box, interior area, loops and dead ends",
+    ),
+    (
+        "make-clutter",
+        "darepro.cli.make_clutter",
+        "write a cluttered copy of a map for one start location and role",
+    ),
+    (
+        "fig-maps",
+        "darepro.cli.fig_maps",
+        "draw Fig. 3: the maps, their starts, a scan and the local window",
+    ),
+    ("view", "darepro.cli.view", "open an episode recording (.rrd) in the Rerun viewer"),
+    (
+        "snapshot",
+        "darepro.cli.snapshot",
+        "save the distance-advantage state at one planning step of an episode (Fig. 2)",
+    ),
+    (
+        "write-config",
+        "darepro.cli.write_config",
+        "write a configuration given as JSON to a YAML file (used by the workflow)",
+    ),
+    (
+        "aggregate",
+        "darepro.cli.aggregate",
+        "collect episode result files into one CSV table (one row per episode)",
+    ),
+    (
+        "make-table",
+        "darepro.cli.make_table",
+        "write Table I, Table II or the paired comparisons (CSV, Markdown, LaTeX)",
+    ),
+    ("make-figure", "darepro.cli.make_figure", "draw Fig. 1, 2, 4 or 5 (PNG and PDF)"),
+    ("report", "darepro.cli.report", "write the Markdown report of a results directory"),
+    ("check", "darepro.cli.check", "check a run against the paper's claims (exit 1 if one fails)"),
 ]
+"""Every subcommand: ``(name, module, help)``, in the order ``darepro --help`` lists them.
+
+To add a subcommand, write ``darepro/cli/NAME.py`` with ``register(sub)`` (which calls
+``sub.add_parser(name, help=help, ...)`` with the same name and help as here) and
+``run(args)``, and add one entry here; ``tests/test_cli_lazy.py`` checks that every entry
+matches its module.
+"""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the argument parser with every subcommand registered."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the argument parser.
+
+    Parameters
+    ----------
+    command : str or None
+        The subcommand to be run: only its module is imported and registered in full; the
+        others get a placeholder (name and help) that is enough for ``darepro --help``.
+        None registers every subcommand in full (imports every module).
+
+    """
     parser = argparse.ArgumentParser(
         prog="darepro",
         description=(
@@ -58,14 +97,32 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"darepro {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in COMMANDS:
-        module.register(sub)
+    for name, module, help_text in COMMANDS:
+        if command is None or name == command:
+            importlib.import_module(module).register(sub)
+        else:
+            sub.add_parser(name, help=help_text)
     return parser
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """Return the subcommand named in ``argv``, or None (top-level options take no value).
+
+    >>> command_of(["--version"]) is None
+    True
+    >>> command_of(["map-info", "maps/maze.csv"])
+    'map-info'
+    """
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg if any(arg == name for name, _, _ in COMMANDS) else None
+    return None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(command_of(argv) or "")
     args = parser.parse_args(argv)
     try:
         status: int = args.func(args)

@@ -6,11 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-from darepro.config import EpisodeConfig
-from darepro.world import load_world
-from darepro.world.mapinfo import map_info
-from darepro.world.starts import start_cells
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``map-info`` subcommand."""
@@ -32,6 +27,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
+    from darepro.config import EpisodeConfig  # here, so that `map-info --help` is instant
+    from darepro.world import load_world
+    from darepro.world.mapinfo import map_info
+    from darepro.world.starts import start_cells
+
     world = load_world(args.map, EpisodeConfig())
     info = map_info(world)
     if args.json:

@@ -4,19 +4,33 @@ The viewer is the ``rerun`` binary of the rerun-sdk wheel (package ``rerun_cli``
 its path, so that it is found without the virtual environment on ``PATH``.
 Every server it starts (the native viewer's own gRPC port, and for ``--web`` the web page
 and the gRPC proxy) is bound to 127.0.0.1: Rerun binds every interface by default.
+
+Two things a newcomer would otherwise trip over. Without a display (Linux with neither
+``DISPLAY`` nor ``WAYLAND_DISPLAY``) the native viewer cannot open a window, so the web
+viewer is served instead, with a message saying so. And the ``rerun`` binary hands a
+recording to any viewer already listening on its gRPC port and exits at once, so a
+default port that is in use is replaced by a free one (and a port given on the command
+line must be free): the recording always opens in the viewer this command starts.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import socket
 import subprocess
 import sys
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from urllib.parse import quote
 
 from darepro.recording import RecordingError
 
 LOCALHOST = "127.0.0.1"
+DEFAULT_PORT = 9090
+"""Default port of the web page (``--web``)."""
+DEFAULT_GRPC_PORT = 9876
+"""Default port of the viewer's gRPC server (Rerun's own default)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,22 +38,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "view",
         help="open an episode recording (.rrd) in the Rerun viewer",
-        description="Open a recording written by 'darepro episode --record' in the Rerun "
-        "viewer; with --web, serve the web viewer on 127.0.0.1 instead.",
+        description="Open a recording written by 'darepro episode --record' in a Rerun "
+        "viewer that this command starts; with --web (or without a display), serve the web "
+        "viewer on 127.0.0.1 instead. A default port that is in use (say, by a viewer "
+        "already running) is replaced by a free one, so the recording never goes to a "
+        "viewer this command did not start.",
     )
     p.add_argument("recording", type=Path, metavar="FILE.rrd", help="the recording")
     p.add_argument(
         "--web",
         action="store_true",
         help="serve the web viewer at http://127.0.0.1:PORT (localhost only) instead of "
-        "opening the native viewer",
+        "opening the native viewer (the default without a display)",
     )
-    p.add_argument("--port", type=int, default=9090, help="web page port for --web (default 9090)")
+    p.add_argument(
+        "--port",
+        type=int,
+        help=f"web page port for --web (default {DEFAULT_PORT}, or a free one if it is in use)",
+    )
     p.add_argument(
         "--grpc-port",
         type=int,
-        default=9876,
-        help="port of the viewer's gRPC server (default 9876)",
+        help=f"port of the viewer's gRPC server (default {DEFAULT_GRPC_PORT}, or a free one "
+        "if it is in use)",
     )
     p.set_defaults(func=run)
 
@@ -50,8 +71,78 @@ def _check_port(value: int, flag: str) -> int:
     return value
 
 
+def port_in_use(port: int) -> bool:
+    """Whether a TCP port of 127.0.0.1 cannot be bound (something, say a viewer, holds it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((LOCALHOST, port))
+        except OSError:
+            return True
+    return False
+
+
+def free_port(avoid: Iterable[int] = ()) -> int:
+    """Return a TCP port of 127.0.0.1 that is free now, not one of ``avoid``."""
+    for _ in range(100):
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.bind((LOCALHOST, 0))
+            port = int(s.getsockname()[1])
+        if port not in set(avoid):
+            return port
+    raise RecordingError("no free TCP port on 127.0.0.1")  # pragma: no cover
+
+
+def choose_port(
+    requested: int | None, default: int, flag: str, avoid: Iterable[int] = ()
+) -> tuple[int, str | None]:
+    """Return the port to serve on and, when it is not the one expected, why.
+
+    A port given on the command line must be free (a viewer listening there would be
+    handed the recording); a default that is in use is replaced by a free port.
+
+    Raises
+    ------
+    RecordingError
+        When the requested port is out of range or in use.
+
+    """
+    avoid = set(avoid)
+    if requested is not None:
+        port = _check_port(requested, flag)
+        if port in avoid or port_in_use(port):
+            raise RecordingError(
+                f"{flag} {port}: the port is in use on {LOCALHOST} (another Rerun viewer?); "
+                f"expected a free port, or leave out {flag} to get one"
+            )
+        return port, None
+    if default not in avoid and not port_in_use(default):
+        return default, None
+    port = free_port(avoid | {default})
+    return port, f"{flag}: port {default} is in use (another viewer?), using {port} instead"
+
+
+def display_available(
+    environ: Mapping[str, str] | None = None, platform: str = sys.platform
+) -> bool:
+    """Whether the native viewer can open a window.
+
+    Always on macOS and Windows; elsewhere only with ``DISPLAY`` (X11) or
+    ``WAYLAND_DISPLAY`` set.
+
+    >>> display_available({}, "linux"), display_available({"DISPLAY": ":0"}, "linux")
+    (False, True)
+    """
+    env = os.environ if environ is None else environ
+    if platform in ("darwin", "win32"):
+        return True
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+
+
 def viewer_command(
-    recording: Path, web: bool = False, port: int = 9090, grpc_port: int = 9876
+    recording: Path,
+    web: bool = False,
+    port: int = DEFAULT_PORT,
+    grpc_port: int = DEFAULT_GRPC_PORT,
 ) -> list[str]:
     """Return the command line that opens ``recording`` (see the module docstring).
 
@@ -105,11 +196,45 @@ def check_recording(path: Path) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Start the viewer and wait for it to exit; return its exit status."""
+    """Start a viewer of the recording and wait for it to exit; return its exit status."""
     path = check_recording(args.recording)
-    port = _check_port(args.port, "--port")
-    grpc_port = _check_port(args.grpc_port, "--grpc-port")
-    cmd = viewer_command(path, web=args.web, port=port, grpc_port=grpc_port)
-    if args.web:
-        print(f"serving {path} at {web_url(port, grpc_port)} (Ctrl-C stops)", file=sys.stderr)
-    return subprocess.run(cmd, check=False).returncode
+    web = args.web
+    headless = not web and not display_available()
+    if headless:
+        say(
+            "no display (DISPLAY and WAYLAND_DISPLAY are unset), so the native viewer cannot "
+            "open a window; serving the web viewer instead"
+        )
+        web = True
+    grpc_port, why = choose_port(args.grpc_port, DEFAULT_GRPC_PORT, "--grpc-port")
+    if why:
+        say(why)
+    port = 0
+    if web:
+        port, why = choose_port(args.port, DEFAULT_PORT, "--port", avoid=[grpc_port])
+        if why:
+            say(why)
+    elif args.port is not None:
+        _check_port(args.port, "--port")
+    cmd = viewer_command(path, web=web, port=port, grpc_port=grpc_port)
+    if web:
+        say(f"serving {path} at {web_url(port, grpc_port)} (Ctrl-C stops)")
+        if headless:
+            say(
+                f"from another machine: ssh -L {port}:{LOCALHOST}:{port} -L "
+                f"{grpc_port}:{LOCALHOST}:{grpc_port} THIS_HOST, then open that address there"
+            )
+    else:
+        say(f"opening {path} in a new native viewer (gRPC port {grpc_port}; close it to exit)")
+    status = subprocess.run(cmd, check=False).returncode
+    if status != 0 and not web:
+        say(
+            f"the native viewer exited with status {status} (no usable display or graphics "
+            f"driver?); 'darepro view --web {path}' serves the web viewer instead"
+        )
+    return status
+
+
+def say(message: str) -> None:
+    """Print one ``darepro view: ...`` line to standard error."""
+    print(f"darepro view: {message}", file=sys.stderr, flush=True)

@@ -1,0 +1,202 @@
+"""``darepro view`` without a display and with its ports taken (no real display needed).
+
+The viewer processes these tests start are real (the ``rerun`` binary of the wheel); the
+web viewer serves without a display, and a native viewer pointed at a display that does
+not exist fails the way it would on a headless machine.
+"""
+
+import contextlib
+import errno
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import psutil
+import pytest
+
+from catalogue import CATALOGUE
+from darepro.cli import main
+from darepro.cli.view import (
+    DEFAULT_GRPC_PORT,
+    choose_port,
+    display_available,
+    port_in_use,
+)
+from darepro.recording import RecordingError
+from darepro.world.mapfile import write_segments
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("view")
+    walls, _ = CATALOGUE["l_room_with_door"]()
+    room = tmp / "room.csv"
+    write_segments(room, walls)
+    rrd = tmp / "ep.rrd"
+    args = ["episode", "--map", str(room), "--out", str(tmp / "ep"), "--record", str(rrd)]
+    assert main([*args, "--quiet"]) == 0
+    return rrd
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _listener(port=0):
+    """A socket listening on 127.0.0.1:port (a stand-in for a viewer already running)."""
+    s = socket.socket()
+    s.bind(("127.0.0.1", port))
+    s.listen()
+    s.setblocking(False)
+    return s
+
+
+def _headless_env(**extra):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    return {**env, "RUST_LOG": "warn", **extra}
+
+
+def _start_view(args, env):
+    return subprocess.Popen(
+        [sys.executable, "-m", "darepro.cli", "view", *args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def _stop(proc):
+    for q in [*psutil.Process(proc.pid).children(recursive=True), proc]:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            q.terminate()
+    proc.wait(timeout=20)
+
+
+def _read_until(proc, needle, timeout=60):
+    """Lines of the process's stderr up to the first that contains ``needle``."""
+    lines, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        if needle in line:
+            return lines
+    raise AssertionError(f"no {needle!r} in {lines}")
+
+
+def _listening_ports(proc):
+    procs = [psutil.Process(proc.pid), *psutil.Process(proc.pid).children(recursive=True)]
+    return {c.laddr.port for q in procs for c in q.net_connections() if c.status == "LISTEN"}
+
+
+def _http_status(url, timeout=60):
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with urllib.request.urlopen(url, timeout=5) as r:
+                return r.status
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+
+
+def test_display_detection():
+    assert not display_available({}, "linux")
+    assert display_available({"DISPLAY": ":0"}, "linux")
+    assert display_available({"WAYLAND_DISPLAY": "wayland-0"}, "linux")
+    assert display_available({}, "darwin")
+
+
+def test_without_a_display_the_web_viewer_is_served(recording):
+    port, grpc = _free_port(), _free_port()
+    proc = _start_view(
+        [str(recording), "--port", str(port), "--grpc-port", str(grpc)], _headless_env()
+    )
+    try:
+        lines = _read_until(proc, "view: serving")
+        assert "no display" in lines[0] and "web viewer instead" in lines[0]
+        assert f"http://127.0.0.1:{port}/" in lines[-1]
+        assert _http_status(f"http://127.0.0.1:{port}/") == 200
+        assert proc.poll() is None  # still serving
+    finally:
+        _stop(proc)
+
+
+def test_a_native_viewer_that_cannot_open_says_what_to_do(recording):
+    grpc = _free_port()
+    env = _headless_env(DISPLAY=":31999")  # an X display that does not exist
+    proc = subprocess.run(
+        [sys.executable, "-m", "darepro.cli", "view", str(recording), "--grpc-port", str(grpc)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert proc.returncode != 0
+    assert f"'darepro view --web {recording}'" in proc.stderr
+
+
+def test_a_default_port_in_use_is_replaced_by_a_free_one():
+    held = _listener()
+    try:
+        taken = held.getsockname()[1]
+        assert port_in_use(taken)
+        port, why = choose_port(None, taken, "--grpc-port")
+        assert port != taken and not port_in_use(port)
+        assert why == f"--grpc-port: port {taken} is in use (another viewer?), using {port} instead"
+        assert choose_port(None, port, "--port") == (port, None)
+        assert choose_port(None, port, "--port", avoid=[port])[0] != port
+    finally:
+        held.close()
+
+
+def test_a_requested_port_in_use_is_an_error(recording, capsys):
+    held = _listener()
+    try:
+        taken = held.getsockname()[1]
+        with pytest.raises(RecordingError, match=f"--port {taken}: the port is in use"):
+            choose_port(taken, 9090, "--port")
+        assert main(["view", "--web", str(recording), "--port", str(taken)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"darepro: error: --port {taken}: the port is in use")
+        assert main(["view", "--web", str(recording), "--grpc-port", "0"]) == 2
+        assert "--grpc-port: 0 is not a port" in capsys.readouterr().err
+    finally:
+        held.close()
+
+
+def test_a_viewer_on_the_default_port_is_not_handed_the_recording(recording):
+    """Something listens on Rerun's default gRPC port: the command starts its own viewer."""
+    try:
+        held = _listener(DEFAULT_GRPC_PORT)
+    except OSError as exc:  # already held by another process: just as taken
+        assert exc.errno == errno.EADDRINUSE
+        held = None
+    port = _free_port()
+    proc = _start_view(["--web", str(recording), "--port", str(port)], _headless_env())
+    try:
+        lines = _read_until(proc, "view: serving")
+        said = "".join(lines)
+        assert f"port {DEFAULT_GRPC_PORT} is in use" in said
+        used = int(said.split("using ")[1].split()[0])
+        assert used != DEFAULT_GRPC_PORT
+        assert _http_status(f"http://127.0.0.1:{port}/") == 200
+        deadline = time.monotonic() + 30
+        while not {port, used} <= _listening_ports(proc) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert {port, used} <= _listening_ports(proc)
+        if held is not None:  # nobody connected to the stand-in viewer
+            with pytest.raises(BlockingIOError):
+                held.accept()
+    finally:
+        _stop(proc)
+        if held is not None:
+            held.close()
