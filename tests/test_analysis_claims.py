@@ -1,6 +1,9 @@
 import copy
 import math
 import re
+import shutil
+import subprocess
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -9,7 +12,7 @@ from darepro.analysis.claims import CLAIMS, Outcome, Run, check_claims, claim
 from darepro.analysis.experiments import analysis_config
 from darepro.analysis.paper import load_paper_values
 from darepro.cli import main
-from test_analysis_synthetic import CONFIG, synthetic_docs, write_run
+from test_analysis_synthetic import BASE, CONFIG, synthetic_docs, write_run
 
 INF = math.inf
 
@@ -35,7 +38,7 @@ def test_every_claim_passes_on_data_that_agrees_with_the_paper(tmp_path, capsys)
         assert f"{name} " in out
     assert "FAIL" not in out and "SKIP" not in out
     md = (root / "check.md").read_text()
-    assert "7 passed, 0 failed, 0 skipped" in md and "(line 665)" in md
+    assert f"{len(CLAIMS)} passed, 0 failed, 0 differ, 0 skipped" in md and "(line 665)" in md
 
 
 def test_check_defaults_to_the_runs_own_config(tmp_path, capsys):
@@ -153,3 +156,59 @@ def test_check_on_a_directory_without_a_run_says_what_is_missing(tmp_path, capsy
     err = capsys.readouterr().err
     assert "no summary/episodes.csv" in err and "snakemake --cores 2" in err
     assert not (tmp_path / "results" / "check.md").exists()
+
+
+def test_a_size_off_by_a_factor_of_two_differs_but_does_not_fail(tmp_path, capsys):
+    # IG 50% longer than NF in the maze (the paper: 9.9%), same direction
+    over = {
+        ("maze", "same", "ig", "naive", 4.0, INF, k): {"d_T": 1.5 * (BASE["maze"] + 10.0 * k)}
+        for k in range(3)
+    }
+    root = _results(tmp_path, overrides=over)
+    assert _check(root, "--claim", "table1_percentages", "--claim", "ig_longer_than_nf") == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith("table1_percentages"))
+    assert "DIFFERS" in line
+    assert "maze IG worse than NF by: ours 50.0%, paper 9.9% (5.05 x the paper)" in line
+    assert re.search(r"ig_longer_than_nf +PASS", out)
+    md = (root / "check.md").read_text()
+    assert "1 passed, 0 failed, 1 differ" in md and "| DIFFERS |" in md
+
+
+def test_a_size_in_the_wrong_direction_fails(tmp_path, capsys):
+    # DA longer than NF in the maze: no improvement at all
+    over = {
+        ("maze", "same", "da", "", math.nan, INF, k): {"d_T": 1.1 * (BASE["maze"] + 10.0 * k)}
+        for k in range(3)
+    }
+    root = _results(tmp_path, overrides=over)
+    assert _check(root, "--claim", "table1_percentages") == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "not the paper's direction" in out
+
+
+def test_check_on_the_committed_results_of_a_fresh_clone(tmp_path, capsys):
+    """Only what git tracks under results/: the published episode table stands in."""
+    repo = Path(__file__).resolve().parent.parent
+    tracked = subprocess.run(
+        ["git", "ls-files", "results"], cwd=repo, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert "results/tables/episodes.csv" in tracked
+    assert not any(t.startswith("results/summary/") for t in tracked)
+    for t in tracked:
+        (tmp_path / t).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(repo / t, tmp_path / t)
+    results = tmp_path / "results"
+    config = repo / "workflow" / "config.yaml"
+    assert main(["check", str(results), "--config", str(config), "--exit-zero"]) == 0
+    out = capsys.readouterr().out
+    verdicts = dict(line.split()[:2] for line in out.splitlines()[1:])
+    assert set(verdicts) == set(CLAIMS)
+    for name in ("da_shorter_than_nf", "ig_longer_than_nf", "clutter_lengthens_every_method"):
+        assert verdicts[name] == "PASS"
+    # the Fig. 4 claims need the episodes' result files, which are not committed
+    for name in ("nf_frontier_exceeds_da", "frontier_size_ratios"):
+        assert verdicts[name] == "SKIP"
+    assert "result files not available" in out
+    md = (results / "check.md").read_text()
+    assert f"episodes `{results / 'tables' / 'episodes.csv'}` (the published table" in md

@@ -1,5 +1,6 @@
 import re
 
+from darepro.analysis.claims import CLAIMS
 from darepro.cli import main
 from test_analysis_figures import _state
 from test_analysis_synthetic import synthetic_docs, write_run
@@ -74,7 +75,13 @@ def test_report_holds_every_table_figure_and_the_claims(tmp_path):
     assert "Not in this run (no `figures/fig3_*.png`)" in report
     # the claim table, every claim with its verdict
     assert re.search(r"\| `da_shorter_than_nf` \|.*\| PASS \|", report)
-    assert "**Claims.** 7 passed, 0 failed, 0 skipped." in report
+    assert f"**Claims.** {len(CLAIMS)} passed, 0 failed, 0 differ, 0 skipped." in report
+    assert "DIFFERS: the direction agrees with the paper" in report
+    # every link of the report leads to a file, the paper's values included
+    links = re.findall(r"\]\(([^)]+)\)", report)
+    assert any(link.endswith("src/darepro/analysis/paper_values.yaml") for link in links)
+    for link in links:
+        assert (root / link).is_file(), link
     # paper values beside ours, ratios, bootstrap and p
     assert "1249.5 (27.5)" in report and "ratio NF paper" in report and "95% CI" in report
     assert "Wilcoxon p" in report

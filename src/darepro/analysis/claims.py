@@ -1,8 +1,11 @@
 """The paper's claims, checked one by one against a run.
 
 A claim is a small function of a :class:`Run` (the episode table, the analysis config,
-the paper's values) that returns an :class:`Outcome`: ``pass``, ``fail``, or ``skip`` with
-the reason (``not in this run`` when the run lacks the experiment, as a smoke run does).
+the paper's values) that returns an :class:`Outcome`: ``pass``, ``fail``, ``differs`` or
+``skip`` with the reason (``not in this run`` when the run lacks the experiment, as a smoke
+run does). Where the paper states a size ("16% better", "double"), a claim compares ours
+with it (:func:`size_verdict`): ``differs`` when the direction agrees but ours is a factor
+of :data:`DIFFERS_FACTOR` or more away from the paper's; ``differs`` does not fail a check.
 Claims are registered by name in :data:`CLAIMS` with the :func:`claim` decorator; to add
 one, write a function and decorate it. Each names the quoted statement of the paper it
 tests (``statements`` in ``paper_values.yaml``).
@@ -24,8 +27,9 @@ import pandas as pd
 from scipy import stats
 
 from darepro.analysis.curves import distance_grid, method_curves, peak_mean_frontier
-from darepro.analysis.episodes import ResultFileError, run_episodes
+from darepro.analysis.episodes import ResultFileError, read_episodes, run_episodes
 from darepro.analysis.experiments import (
+    NF,
     AnalysisConfig,
     Method,
     in_config,
@@ -38,8 +42,10 @@ from darepro.analysis.stats import summarise
 from darepro.analysis.table_text import markdown
 from darepro.analysis.tables import paired
 
-Status = Literal["pass", "fail", "skip"]
+Status = Literal["pass", "fail", "differs", "skip"]
 NOT_IN_RUN = "not in this run"
+DIFFERS_FACTOR = 2.0
+"""A size of ours this many times the paper's (or less than its inverse) ``differs``."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +101,40 @@ def skip(reason: str = NOT_IN_RUN) -> Outcome:
 def verdict(ok: bool, detail: str) -> Outcome:
     """``pass`` when ``ok``, else ``fail``, with ``detail``."""
     return Outcome("pass" if ok else "fail", detail)
+
+
+def size_verdict(sizes: list[tuple[str, float, float]], unit: str = "%") -> Outcome:
+    """Compare sizes of ours with the paper's: ``(what, ours, paper)``, each signed.
+
+    ``fail`` when a size of ours is not of the paper's sign (or not finite), ``differs`` when
+    one is :data:`DIFFERS_FACTOR` times the paper's or more (or at most its inverse), else
+    ``pass``. Sizes are shown in percent (``unit="%"``) or as factors (``unit="x"``).
+
+    >>> size_verdict([("DA", 0.185, 0.166)]).status
+    'pass'
+    >>> o = size_verdict([("IG", 0.633, 0.231)])
+    >>> o.status, o.detail
+    ('differs', 'IG: ours 63.3%, paper 23.1% (2.74 x the paper)')
+    >>> size_verdict([("NF / DA", 1.5, 2.0)], unit="x").status
+    'pass'
+    """
+    status: Status = "pass"
+    parts = []
+    for what, ours, paper in sizes:
+        shown = (
+            f"ours {100 * ours:.1f}%, paper {100 * paper:.1f}%"
+            if unit == "%"
+            else f"ours {ours:.2f}, paper {paper:.2f}"
+        )
+        factor = ours / paper if paper else math.nan
+        if not math.isfinite(factor) or factor <= 0:
+            status = "fail"
+            parts.append(f"{what}: {shown} (not the paper's direction)")
+            continue
+        if (factor >= DIFFERS_FACTOR or factor <= 1 / DIFFERS_FACTOR) and status == "pass":
+            status = "differs"
+        parts.append(f"{what}: {shown} ({factor:.2f} x the paper)")
+    return Outcome(status, "; ".join(parts))
 
 
 def _vs_nf(run: Run, method: Method, sign: float) -> Outcome:
@@ -260,6 +300,85 @@ def nf_frontier_exceeds_da(run: Run) -> Outcome:
     return verdict(peaks["nf"] > peaks["da"], f"peak of the mean curve: {detail}")
 
 
+def _table1_ratio(run: Run, method: Method, env: str) -> float:
+    """Our mean d_T of ``method`` over NF's in ``env`` (Table I), NaN without episodes."""
+    nf = summarise(select(run.frame, env, "same", NF), run.cfg.starts).mean
+    return summarise(select(run.frame, env, "same", method), run.cfg.starts).mean / nf
+
+
+@claim(
+    "table1_percentages",
+    "the size of DA's improvement over NF (1 - ratio of mean d_T) and of IG's excess "
+    "(ratio - 1) in each Table I environment, ours beside the paper's Table I (the paper "
+    "quotes the office's); DIFFERS at a factor of two",
+    "office_percentages",
+)
+def table1_percentages(run: Run) -> Outcome:
+    """Compare the percentages of Table I (office: DA 16% better, IG 23% worse)."""
+    envs = [e for e in run.cfg.table1_envs or () if e in run.paper.table1_environments]
+    sizes = []
+    for env in envs:
+        p_nf, p_da, p_ig = (run.paper.table1(m, env) for m in ("nf", "da", "ig"))
+        assert p_nf is not None and p_da is not None and p_ig is not None
+        da = _table1_ratio(run, Method("da", c_p=math.inf), env)
+        ig = _table1_ratio(run, run.cfg.ig(math.inf), env)
+        if math.isfinite(da):
+            sizes.append((f"{env} DA better than NF by", 1 - da, 1 - p_da.mean / p_nf.mean))
+        if math.isfinite(ig):
+            sizes.append((f"{env} IG worse than NF by", ig - 1, p_ig.mean / p_nf.mean - 1))
+    if not sizes:
+        return skip(f"{NOT_IN_RUN} (no finished Table I episodes of an environment of the paper)")
+    return size_verdict(sizes)
+
+
+@claim(
+    "da_beats_nf_at_c_p_0",
+    "the size of DA's improvement over NF without predictions (c_p = 0), ours beside the "
+    "paper's (its Fig. 5 comments); DIFFERS at a factor of two",
+    "da_beats_nf_at_c_p_0",
+)
+def da_beats_nf_at_c_p_0(run: Run) -> Outcome:
+    """Compare NF -> DA at c_p = 0 (the paper: about 8%)."""
+    if run.cfg.fig5_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig5 in the config)")
+    series = c_p_series(run.frame, run.cfg, run.paper)
+    da0 = series[(series["planner"] == "da") & (series["c_p"] == 0) & (series["n"] > 0)]
+    nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
+    paper_da0 = run.paper.fig5_da(0.0)
+    if da0.empty or nf.n == 0 or paper_da0 is None:
+        return skip(f"{NOT_IN_RUN} (needs DA at c_p = 0 and NF)")
+    ours = 1 - float(da0["mean"].iloc[0]) / nf.mean
+    paper = 1 - paper_da0.mean / run.paper.fig5_nf.mean
+    return size_verdict([(f"DA (c_p = 0) better than NF in {run.cfg.fig5_env} by", ours, paper)])
+
+
+@claim(
+    "frontier_size_ratios",
+    "in Fig. 4, the peak of NF's mean frontier size over DA's, and IG's over NF's, beside the "
+    "paper's “double”; DIFFERS at a factor of two",
+    "frontier_debt",
+)
+def frontier_size_ratios(run: Run) -> Outcome:
+    """Compare how much more frontier NF leaves than DA, and IG than NF, with the paper."""
+    if run.cfg.fig4_env is None:
+        return skip(f"{NOT_IN_RUN} (no fig4 in the config)")
+    try:
+        runs = method_curves(run.frame, run.cfg)
+    except ResultFileError as exc:
+        return skip(f"result files not available ({exc})")
+    grid = distance_grid([c for _, curves, _ in runs for c in curves])
+    peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
+    if not {"nf", "da", "ig"} <= set(peaks):
+        return skip(f"{NOT_IN_RUN} (no finished NF, DA and IG episodes in {run.cfg.fig4_env})")
+    return size_verdict(
+        [
+            ("NF / DA", peaks["nf"] / peaks["da"], run.paper.size("frontier_debt", "nf_over_da")),
+            ("IG / NF", peaks["ig"] / peaks["nf"], run.paper.size("frontier_debt", "ig_over_nf")),
+        ],
+        unit="x",
+    )
+
+
 def check_claims(run: Run, names: list[str] | None = None) -> list[tuple[Claim, Outcome]]:
     """Run the registered claims (all, or those in ``names``) on ``run``, in order."""
     chosen = [CLAIMS[n] for n in names] if names is not None else list(CLAIMS.values())
@@ -280,9 +399,14 @@ def claims_markdown(results: list[tuple[Claim, Outcome]], paper: PaperValues) ->
                 o.detail,
             ]
         )
-    counts = {s: sum(o.status == s for _, o in results) for s in ("pass", "fail", "skip")}
+    counts = {
+        s: sum(o.status == s for _, o in results) for s in ("pass", "fail", "differs", "skip")
+    }
     head = (
-        f"**Claims.** {counts['pass']} passed, {counts['fail']} failed, {counts['skip']} skipped."
+        f"**Claims.** {counts['pass']} passed, {counts['fail']} failed, {counts['differs']} "
+        f"differ, {counts['skip']} skipped. DIFFERS: the direction agrees with the paper, but "
+        f"a size it states (a percentage, “double”) is {DIFFERS_FACTOR:g} times ours or more, "
+        f"or {DIFFERS_FACTOR:g} times less; such a claim does not fail the check."
     )
     table = markdown(["Claim", "Checked", "Paper", "Verdict", "Numbers"], rows, text=5)
     return head + "\n\n" + table + "\n"
@@ -296,6 +420,24 @@ def claims_text(results: list[tuple[Claim, Outcome]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+PUBLISHED_TABLE = Path("tables") / "episodes.csv"
+"""The published copy of a run's episode table, relative to its results directory."""
+
+
+def episode_table(results_dir: str | Path) -> Path:
+    """Return the episode table a check reads: the run's own, else the published copy.
+
+    The run's ``summary/episodes.csv`` is not committed; ``tables/episodes.csv`` is the
+    same table, committed, so the results of a fresh clone can be checked too (the claims
+    that need the episodes' result files are then skipped).
+    """
+    own = Path(results_dir) / "summary" / "episodes.csv"
+    published = Path(results_dir) / PUBLISHED_TABLE
+    return published if not own.is_file() and published.is_file() else own
+
+
 def load_run(results_dir: str | Path, cfg: AnalysisConfig, paper: PaperValues) -> Run:
-    """Return the run in ``results_dir``: its ``summary/episodes.csv`` under ``cfg``."""
-    return Run(in_config(run_episodes(results_dir), cfg), cfg, paper)
+    """Return the run in ``results_dir``: its episode table (see :func:`episode_table`)."""
+    table = episode_table(results_dir)
+    frame = read_episodes(table) if table.parent.name == "tables" else run_episodes(results_dir)
+    return Run(in_config(frame, cfg), cfg, paper)

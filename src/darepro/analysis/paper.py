@@ -117,6 +117,10 @@ class PaperValues:
         s = self.raw["statements"][key]
         return Statement(str(s["quote"]), int(s["line"]))
 
+    def size(self, key: str, name: str) -> float:
+        """Return a size that statement ``key`` states in words (``sizes`` in the YAML)."""
+        return float(self.raw["statements"][key]["sizes"][name])
+
     def source(self, section: str) -> str:
         """Return the ``source`` line of a section (``table1``, ``table2``, ``fig5``, ``fig3``)."""
         return str(self.raw[section]["source"])

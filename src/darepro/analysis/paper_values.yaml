@@ -112,3 +112,10 @@ statements:
   frontier_debt:
     line: 674
     quote: "However, there is a large difference in the number of the frontiers, with nearest frontier quickly growing to double the amount of distance advantage, and gain maximization more than doubling nearest frontier."
+    # the sizes the sentence states, as numbers: "double" and "more than doubling"
+    sizes: {nf_over_da: 2.0, ig_over_nf: 2.0}
+  da_beats_nf_at_c_p_0:
+    line: 731
+    # a LaTeX comment below Fig. 5 (its metres left as a placeholder); the 8% is the
+    # comment's NF (line 735) over DA at c_p = 0 (line 736), see fig5 above
+    quote: "Interestingly, even for c_p = 0, the DA method outperforms NF by ~0 m (8%)."

@@ -14,9 +14,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "check",
         help="check a run against the paper's claims (exit 1 if one fails)",
         description="Evaluate every registered claim of the paper on RESULTS_DIR/summary/"
-        "episodes.csv (and, for Fig. 4, the result files it names), print a pass/fail "
-        "table and write it to RESULTS_DIR/check.md. A claim whose experiment is not in the "
-        "run is skipped. Exit status 1 if a claim fails (unless --exit-zero), 0 otherwise.",
+        "episodes.csv, or, where that is absent (a fresh clone), on the published "
+        "RESULTS_DIR/tables/episodes.csv (and, for Fig. 4, on the result files it names), "
+        "print a table of verdicts (PASS, FAIL, DIFFERS: the sign agrees but a size the paper "
+        "states is off by a factor of two or more, SKIP) and write it to RESULTS_DIR/check.md. "
+        "A claim whose experiment or files are not in the run is skipped. Exit status 1 if a "
+        "claim fails (unless --exit-zero), 0 otherwise.",
     )
     p.add_argument("results", type=Path, metavar="RESULTS_DIR", help="results directory")
     p.add_argument(
@@ -43,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
         check_claims,
         claims_markdown,
         claims_text,
+        episode_table,
         load_run,
     )
     from darepro.analysis.experiments import load_analysis_config
@@ -61,7 +65,11 @@ def run(args: argparse.Namespace) -> int:
     results = check_claims(load_run(args.results, load_analysis_config(config), paper), args.claim)
     text = claims_text(results)
     print(text, end="")
-    head = f"# Claim check\n\nRun `{args.results}`, config `{config}`.\n\n"
+    table = episode_table(args.results)
+    source = f"episodes `{table}`"
+    if table.parent.name == "tables":
+        source += " (the published table: this directory holds no summary/ of a run)"
+    head = f"# Claim check\n\nRun `{args.results}`, config `{config}`, {source}.\n\n"
     write_text_atomic(args.results / "check.md", head + claims_markdown(results, paper))
     failed = any(o.status == "fail" for _, o in results)
     return 1 if failed and not args.exit_zero else 0
