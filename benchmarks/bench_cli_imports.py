@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_cli_imports.py [--repeat 7] [--src DIR]
+    .venv/bin/python benchmarks/bench_cli_imports.py [--repeat 5] [--src DIR]
 
 For each command it runs ``python -X importtime -m darepro.cli ARGS`` ``--repeat`` times in
 fresh processes and prints the import time (the sum of the cumulative times of the
@@ -65,7 +65,7 @@ def measure(args: list[str], env: dict[str, str]) -> tuple[float, float, set[str
 def main() -> None:
     """Measure every command and print a Markdown table."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=7, help="runs per command (default 7)")
+    ap.add_argument("--repeat", type=int, default=5, help="runs per command (default 5)")
     ap.add_argument("--src", type=Path, help="source tree to measure instead of the installed one")
     args = ap.parse_args()
     env = dict(os.environ)
