@@ -1,6 +1,11 @@
 """Aggregation, tables, figures, the report and the claim check."""
 
 
+# The description on the first page of `snakemake --report`; every table and figure below
+# has its caption in report/ (Jinja templates, as in the Snakemake workflow catalog).
+report: "../report/workflow.rst"
+
+
 rule effective_config:
     conda:
         "../envs/darepro.yaml"
@@ -52,7 +57,9 @@ rule table:
         episodes=f"{RESULTS}/summary/{{table}}.csv",
         config=f"{RESULTS}/summary/config.yaml",
     output:
-        csv=report(f"{RESULTS}/tables/{{table}}.csv", category="Tables"),
+        csv=report(
+            f"{RESULTS}/tables/{{table}}.csv", caption="../report/table.rst", category="Tables"
+        ),
         md=f"{RESULTS}/tables/{{table}}.md",
         tex=f"{RESULTS}/tables/{{table}}.tex",
     log:
@@ -74,7 +81,11 @@ rule comparisons:
         episodes=f"{RESULTS}/summary/episodes.csv",
         config=f"{RESULTS}/summary/config.yaml",
     output:
-        csv=report(f"{RESULTS}/tables/comparisons.csv", category="Tables"),
+        csv=report(
+            f"{RESULTS}/tables/comparisons.csv",
+            caption="../report/comparisons.rst",
+            category="Tables",
+        ),
         md=f"{RESULTS}/tables/comparisons.md",
         tex=f"{RESULTS}/tables/comparisons.tex",
     log:
@@ -114,7 +125,11 @@ for _fig, _name in FIGURES.items():
             episodes=f"{RESULTS}/summary/{_fig}.csv",
             config=f"{RESULTS}/summary/config.yaml",
         output:
-            png=report(f"{RESULTS}/figures/{_name}.png", category="Figures"),
+            png=report(
+                f"{RESULTS}/figures/{_name}.png",
+                caption=f"../report/{_name}.rst",
+                category="Figures",
+            ),
             pdf=f"{RESULTS}/figures/{_name}.pdf",
         log:
             f"{RESULTS}/logs/figures/{_name}.log",
@@ -151,7 +166,11 @@ rule fig2:
     input:
         f"{RESULTS}/fig2/state.npz",
     output:
-        png=report(f"{RESULTS}/figures/fig2_da_snapshot.png", category="Figures"),
+        png=report(
+            f"{RESULTS}/figures/fig2_da_snapshot.png",
+            caption="../report/fig2_da_snapshot.rst",
+            category="Figures",
+        ),
         pdf=f"{RESULTS}/figures/fig2_da_snapshot.pdf",
     log:
         f"{RESULTS}/logs/figures/fig2.log",
@@ -167,7 +186,11 @@ rule fig3:
     input:
         [map_file(env) for env in config["maps"]],
     output:
-        png=report(f"{RESULTS}/figures/fig3_maps.png", category="Figures"),
+        png=report(
+            f"{RESULTS}/figures/fig3_maps.png",
+            caption="../report/fig3_maps.rst",
+            category="Figures",
+        ),
         pdf=f"{RESULTS}/figures/fig3_maps.pdf",
     log:
         f"{RESULTS}/logs/figures/fig3.log",

@@ -60,7 +60,7 @@ def draw_fig1(series: pd.DataFrame, nf: Summary, env: str) -> Figure:
             label="nearest frontier (λ = 0)",
             zorder=3,
         )
-    ax.set_xlabel("gain affinity λ (m)")
+    ax.set_xlabel("gain affinity λ (m), linear scale")
     ax.set_ylabel("distance at completion d_T (m)")
     ax.set_xticks(lambdas)
     ax.set_xticklabels([f"{v:g}" for v in lambdas])

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -29,22 +30,31 @@ from darepro.analysis.table_text import c_p_label
 
 
 def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -> Figure:
-    """Draw Fig. 5 from :func:`darepro.analysis.series.c_p_series` and NF's summary."""
+    """Draw Fig. 5 from :func:`darepro.analysis.series.c_p_series` and NF's summary.
+
+    Three panels: DA's d_T (ours and the paper's), IG's d_T on its own axis (it is far
+    above the others, which would flatten the DA-versus-paper gap), and every ratio to NF.
+    One legend below them, ours first, then the paper's.
+    """
     quoted = paper.fig5_da_points
     values = sorted(set(series["c_p"].tolist()) | {c for c, _ in quoted})
     pos = {v: i for i, v in enumerate(values)}
-    fig = Figure(figsize=(10.0, 4.2), layout="constrained")
-    ax, rx = fig.subplots(1, 2)
-    _nf_line(ax, nf.mean, nf.std, len(values))
+    fig = Figure(figsize=(12.0, 4.6), layout="constrained")
+    da_ax, ig_ax, rx = fig.subplots(1, 3)
+    handles: dict[str, Any] = {}
+    for a in (da_ax, ig_ax):
+        line = _nf_line(a, nf.mean, nf.std, len(values))
+        if line is not None:
+            handles["NF, ours (± 1 std)"] = line
     _nf_line(rx, 1.0, nf.std / nf.mean if nf.n else math.nan, len(values))
-    for planner, dx in (("da", -0.06), ("ig", 0.06)):
+    for planner, a in (("da", da_ax), ("ig", ig_ax)):
         s = series[(series["planner"] == planner) & (series["n"] > 0)]
         if s.empty:
             continue
-        x = np.array([pos[v] for v in s["c_p"]]) + dx
+        x = np.array([pos[v] for v in s["c_p"]])
         style = {"marker": "o", "markersize": 5, "capsize": 3, "color": COLOURS[planner]}
         name = "DA" if planner == "da" else "IG (naive gain)"
-        ax.errorbar(x, s["mean"], yerr=s["std"].fillna(0.0), label=f"{name}, ours", **style)
+        handles[f"{name}, ours"] = a.errorbar(x, s["mean"], yerr=s["std"].fillna(0.0), **style)
         rx.errorbar(x, s["ratio_nf"], yerr=(s["std"] / nf.mean).fillna(0.0), **style)
     paper_x = [pos[c] for c, _ in quoted]
     paper_da = np.array([v for _, v in quoted])
@@ -56,34 +66,41 @@ def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -
         "linestyle": "--",
         "linewidth": 0.8,
     }
-    ax.plot(paper_x, paper_da, label=f"DA, paper ({paper.fig5_environment})", **hollow)
-    ax.axhline(paper.fig5_nf.mean, color=PAPER_COLOUR, linestyle="--", linewidth=1.0)
-    ax.plot([], [], color=PAPER_COLOUR, linestyle="--", label="NF, paper")
+    handles[f"NF, paper ({paper.fig5_environment})"] = da_ax.axhline(
+        paper.fig5_nf.mean, color=PAPER_COLOUR, linestyle=":", linewidth=1.2
+    )
+    (handles[f"DA, paper ({paper.fig5_environment})"],) = da_ax.plot(paper_x, paper_da, **hollow)
     rx.plot(paper_x, paper_da / paper.fig5_nf.mean, **hollow)
-    for a in (ax, rx):
+    for a in (da_ax, ig_ax, rx):
         a.set_xticks(range(len(values)))
         a.set_xticklabels([c_p_label(v) for v in values])
         a.set_xlabel("prediction range c_p (cells)")
         a.grid(True, alpha=0.3)
-    ax.set_ylabel("distance at completion d_T (m)")
+    da_ax.set_ylabel("distance at completion d_T (m)")
+    ig_ax.set_ylabel("distance at completion d_T (m)")
     rx.set_ylabel("d_T / NF's mean d_T")
+    da_ax.set_title("distance advantage", fontsize=10)
+    ig_ax.set_title("information gain", fontsize=10)
+    rx.set_title("ratio to NF (ours to ours, paper to paper)", fontsize=10)
     n = int(series["expected"].max()) if len(series) else 0
-    ax.set_title(f"Fig. 5: d_T against c_p, {env}, mean ± 1 std over {n} starts", fontsize=10)
-    rx.set_title("ratio to nearest frontier (ours / ours, paper / paper)", fontsize=10)
-    ax.legend(fontsize=8)
+    fig.suptitle(f"Fig. 5: d_T against c_p, {env}, mean ± 1 std over {n} starts", fontsize=11)
+    fig.legend(
+        list(handles.values()), list(handles), loc="outside lower center", ncol=5, fontsize=8
+    )
     notes = [f"{r.label}: {r.note}" for r in series.itertuples() if r.note]
     if notes:
-        fig.supxlabel("† " + "; ".join(notes), fontsize=7, color="#a00000")
+        fig.text(0.01, 0.005, "† " + "; ".join(notes), fontsize=7, color="#a00000")
     return fig
 
 
-def _nf_line(ax: Axes, mean: float, std: float, width: int) -> None:
+def _nf_line(ax: Axes, mean: float, std: float, width: int) -> Any:
+    ax.set_xlim(-0.5, width - 0.5)
     if not math.isfinite(mean):
-        return
-    ax.axhline(mean, color=COLOURS["nf"], linewidth=1.5, label="NF, ours")
+        return None
+    line = ax.axhline(mean, color=COLOURS["nf"], linewidth=1.5)
     if math.isfinite(std):
         ax.axhspan(mean - std, mean + std, color=COLOURS["nf"], alpha=0.12)
-    ax.set_xlim(-0.5, width - 0.5)
+    return line
 
 
 def fig5(

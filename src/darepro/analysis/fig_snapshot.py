@@ -14,11 +14,14 @@ from __future__ import annotations
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, Rectangle
 from numpy.typing import NDArray
 
 from darepro.analysis.episodes import ResultFileError
@@ -197,11 +200,31 @@ def draw_fig2(snap: Snapshot) -> Figure:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     fig.colorbar(image, ax=ax, shrink=0.8, label="distance advantage (m)")
-    when = f" at step {snap.step}" if snap.step is not None else ""
+    _legend(fig, ax, norm, path=snap.path is not None and len(snap.path) > 0)
+    when = f", step {snap.step}" if snap.step is not None else ""
     if snap.distance_m is not None:
         when += f", d = {snap.distance_m:.1f} m"
-    ax.set_title(f"Fig. 2: distance advantage{when}; frontiers outlined red, robot ★", fontsize=9)
+    ax.set_title(f"Fig. 2: distance advantage early in a DA episode{when}", fontsize=10)
     return fig
+
+
+def _legend(fig: Figure, ax: Any, norm: Normalize, path: bool) -> None:
+    """One legend below the map: what each colour and marker is."""
+    cmap = matplotlib.colormaps["viridis"]
+    mid = cmap(0.5)
+    handles = [
+        Patch(facecolor=(*mid[:3], 0.45), label="advantage of a cell in R (known or predicted)"),
+        Patch(facecolor=mid, edgecolor="#d62728", label="frontier cell (a candidate goal)"),
+        Patch(facecolor=(0.75, 0.75, 0.75), edgecolor="0.5", label="unknown"),
+        Patch(facecolor="white", edgecolor="0.5", label="known free"),
+        Patch(facecolor="black", label="known occupied"),
+        Patch(fill=False, edgecolor="black", label="local window"),
+        Line2D([], [], marker="*", ms=13, color="#f2c12e", mec="black", ls="none", label="robot"),
+        Line2D([], [], marker="X", ms=8, color="#ff7f0e", mec="black", ls="none", label="goal"),
+    ]
+    if path:
+        handles.append(Line2D([], [], color="#ff7f0e", lw=1.2, label="planned path"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=7, frameon=False)
 
 
 def fig2(state: str | Path, out: str | Path) -> list[Path]:
