@@ -14,12 +14,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.patches import ConnectionPatch, Rectangle
 from matplotlib.patches import Polygon as PolygonPatch
-from matplotlib.patches import Rectangle
 from numpy.typing import NDArray
 from scipy import ndimage
 
@@ -190,6 +191,7 @@ def fig_maps(
         h = window / 2
         draw_map(zoom, world, st, example, None, cfg.seed, (ex - h, ex + h, ey - h, ey + h))
         zoom.set_title(f"local window {window:g} x {window:g} m", fontsize=8)
+        _under_window(top, zoom, world, (ex - h, ex + h, ey - h, ey + h), aspects[j])
     base = Path(out)
     base.parent.mkdir(parents=True, exist_ok=True)
     written = []
@@ -198,6 +200,37 @@ def fig_maps(
         fig.savefig(target, dpi=150, metadata=_metadata(suffix))
         written.append(target)
     return written
+
+
+def _under_window(
+    top: Any, zoom: Any, world: World, box: tuple[float, float, float, float], aspect: float
+) -> None:
+    """Put the enlarged window under the window in the map above, joined by two lines.
+
+    Both rows are equally tall, so the square inset takes ``1 / aspect`` of its column's
+    width; it is anchored so that its centre lies under the window's (within the column).
+    An inset as wide as its column (a square map) is left as it is.
+    """
+    x0, x1, y0, y1 = box
+    gx0, gx1 = world.frame.extent_xy[:2]
+    share = min(1.0, 1.0 / aspect)
+    t = ((x0 + x1) / 2 - gx0) / (gx1 - gx0)
+    fx = 0.5 if share >= 1.0 else min(1.0, max(0.0, (t - share / 2) / (1.0 - share)))
+    zoom.set_anchor((fx, 1.0))
+    if share >= 1.0:
+        return  # the inset fills its column: already under its map
+    for x in (x0, x1):
+        zoom.figure.add_artist(
+            ConnectionPatch(
+                xyA=(x, y0),
+                coordsA=top.transData,
+                xyB=(x, y1),
+                coordsB=zoom.transData,
+                color=STAR_COLOUR,
+                linewidth=0.8,
+                alpha=0.7,
+            )
+        )
 
 
 def map_picture(
