@@ -140,8 +140,11 @@ def test_plans_and_termination_are_logged(nf_room):
     rec, res, *_ = nf_room
     assert len(rec.steps("/world/plan/path", "LineStrips2D:strips")) == res.plans
     texts = [t[0] for t in rec.values("/events", "TextLog:text")]
-    assert sum("goal cell" in t for t in texts) == res.plans
+    assert sum(": goal (" in t for t in texts) == res.plans
     assert texts[-1] == f"step {res.steps}: episode ends: {res.termination}"
+    assert max(len(t) for t in texts[:-1]) <= 60  # short lines; the rest is in /details
+    details = [t[0] for t in rec.values("/details", "TextLog:text")]
+    assert len(details) == res.plans and all("goal cell (" in t for t in details)
 
 
 def test_last_grid_is_the_final_map_drawn_flipped(nf_room):
@@ -269,8 +272,12 @@ def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     rec = Recording(path)
     px = MapPixels(w.frame)
     centres = rec.values("/world/plan/window", "Boxes2D:centers")
-    assert len(centres) == res.plans
-    assert sum(len(c) for c in centres) == res.plans - res.fallbacks
+    # the window is logged with the predictions made in it (every 8th), so the two agree
+    window_steps = rec.steps("/world/plan/window", "Boxes2D:centers")
+    pred_steps = rec.steps("/world/plan/prediction", "SegmentationImage:buffer")
+    assert set(pred_steps) <= set(window_steps)
+    assert set(window_steps) <= set(rec.steps("/world/plan/path", "LineStrips2D:strips"))
+    assert 0 < len(centres) < res.plans
     scores = rec.values("/world/plan/candidates", "score")
     colours = rec.values("/world/plan/candidates", "Points2D:colors")
     many = [i for i, s in enumerate(scores) if len(set(s)) > 1]
@@ -294,7 +301,7 @@ def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     # a plan without predictions after one with them hides them (a 1 x 1 transparent patch)
     sizes = [len(p[0]) for p in preds]
     assert 1 in sizes and len(preds) <= res.plans
-    assert "gain=1.5" in rec.values("/events", "TextLog:text")[0][0]
+    assert "gain=1.5" in rec.values("/details", "TextLog:text")[0][0]
 
 
 # ---------------------------------------------------------------------- files

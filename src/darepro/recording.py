@@ -209,6 +209,8 @@ def map_blueprint() -> rrb.Blueprint:
         overrides={
             "/world/trajectory": rrb.VisibleTimeRanges(trail),
             "/world/truth": rrb.EntityBehavior(visible=False),
+            # the true walls give the unexplored map away: a toggle, off
+            "/world/walls": rrb.EntityBehavior(visible=False),
         },
     )
     everything = rrb.TimeRange(
@@ -230,6 +232,7 @@ def map_blueprint() -> rrb.Blueprint:
     ]
     text = rrb.Tabs(
         rrb.TextLogView(name="decisions", origin="/events"),
+        rrb.TextLogView(name="details", origin="/details"),
         rrb.TextDocumentView(name="episode", origin="/meta"),
     )
     return rrb.Blueprint(
@@ -282,7 +285,9 @@ class _Buffer:
     planning_ms: list[float] = field(default_factory=list)
     cell: list[tuple[int, int]] = field(default_factory=list)
     decisions: list[tuple[int, int, Decision]] = field(default_factory=list)
+    window_rows: list[bool] = field(default_factory=list)
     events: list[tuple[int, int, str, str]] = field(default_factory=list)
+    details: list[tuple[int, int, str, str]] = field(default_factory=list)
     grid_time: list[tuple[int, int]] = field(default_factory=list)
     predictions: list[tuple[int, int, float, float, NDArray[np.uint8]]] = field(
         default_factory=list
@@ -383,7 +388,7 @@ class EpisodeRecorder:
             "/world/start",
             rr.Points2D(
                 px.of_cells([start]),
-                radii=2.0,
+                radii=rr.Radius.ui_points(6.0),  # the same size at every zoom
                 colors=(0, 160, 255),
                 labels="start",
                 draw_order=45.0,
@@ -391,10 +396,11 @@ class EpisodeRecorder:
             static=True,
         )
         points = {  # path: (radius, colour or None, draw order)
-            "/world/robot": (2.0, (230, 30, 30), 50.0),
+            # robot and goal in UI points: visible at full-map zoom
+            "/world/robot": (rr.Radius.ui_points(7.0), (230, 30, 30), 50.0),
             "/world/scan/hits": (0.4, (255, 40, 40), 20.0),
             "/world/scan/max_range": (0.3, (120, 170, 255), 19.0),
-            "/world/plan/goal": (1.5, (0, 230, 120), 40.0),
+            "/world/plan/goal": (rr.Radius.ui_points(6.0), (0, 230, 120), 40.0),
             "/world/plan/candidates": (0.6, None, 35.0),
         }
         for path, (radius, color, order) in points.items():
@@ -402,7 +408,7 @@ class EpisodeRecorder:
             rec.log(path, style, static=True)
         for path, (radius, color, order) in {
             "/world/trajectory": (0.35, (230, 60, 160), 25.0),
-            "/world/plan/path": (0.45, (0, 200, 255), 30.0),
+            "/world/plan/path": (rr.Radius.ui_points(2.0), (0, 200, 255), 30.0),
         }.items():
             strips_style = rr.LineStrips2D.from_fields(radii=radius, colors=color, draw_order=order)
             rec.log(path, strips_style, static=True)
@@ -448,7 +454,7 @@ class EpisodeRecorder:
         self._hit_xy[i] = sc.hit_xy[::k]
         if record.decision is not None:
             b.decisions.append((step, dmm, record.decision))
-            self._buffer_prediction(step, dmm, record.decision)
+            b.window_rows.append(self._buffer_prediction(step, dmm, record.decision))
         ended = record.termination is not None
         if ended:
             b.end = (step, dmm, f"step {step}: episode ends: {record.termination}", "INFO")
@@ -481,26 +487,29 @@ class EpisodeRecorder:
         self._buf.grid_time.append((step, dmm))
         self._pending_grid = 0
 
-    def _buffer_prediction(self, step: int, dmm: int, d: Decision) -> None:
+    def _buffer_prediction(self, step: int, dmm: int, d: Decision) -> bool:
         """Buffer the decision's predicted cells as a patch placed over its window.
 
         Only every ``prediction_every``-th plan with predictions is logged (the first
         included). A decision without predictions after one with them gets a 1 x 1
-        transparent patch, so the old prediction does not stay on screen.
+        transparent patch, so the old prediction does not stay on screen. Returns whether
+        the decision's window is to be logged: not for a thinned prediction, so that the
+        window on screen is always the one the prediction on screen was made in.
         """
         if d.prediction is None or d.window is None:
             if self._had_prediction:
                 self._buf.predictions.append((step, dmm, 0.0, 0.0, _NO_PATCH))
                 self._had_prediction = False
-            return
+            return True
         self._plans_with_prediction += 1
         if (self._plans_with_prediction - 1) % self.settings.prediction_every:
-            return  # thinned: the viewer shows the last logged prediction
+            return False  # thinned: the viewer shows the last logged prediction and window
         _, r1, c0, _ = d.window
         patch = _PREDICTION_CLASSES[d.prediction[::-1]]  # flipped like the grid
         h = self.world.frame.shape[0]
         self._buf.predictions.append((step, dmm, float(c0), float(h - r1), patch))
         self._had_prediction = True
+        return True
 
     def _set_time(self, step: int, dmm: int) -> None:
         self.rec.set_time("step", sequence=step)
@@ -623,15 +632,21 @@ class EpisodeRecorder:
                 *rr.AnyValues.columns(score=scores).partition(counts),
             ],
         )
-        boxes = [px.box(d.window) for d in ds if d.window is not None]
-        rec.send_columns(
-            "/world/plan/window",
-            index,
-            rr.Boxes2D.columns(
-                centers=np.asarray([c for c, _ in boxes], np.float32).reshape(-1, 2),
-                half_sizes=np.asarray([h for _, h in boxes], np.float32).reshape(-1, 2),
-            ).partition([int(d.window is not None) for d in ds]),
-        )
+        rows = self._buf.window_rows
+        shown = [d for d, row in zip(ds, rows, strict=True) if row]
+        boxes = [px.box(d.window) for d in shown if d.window is not None]
+        if shown:
+            rec.send_columns(
+                "/world/plan/window",
+                _time_columns(
+                    [s for (s, _, _), row in zip(dec, rows, strict=True) if row],
+                    [m for (_, m, _), row in zip(dec, rows, strict=True) if row],
+                ),
+                rr.Boxes2D.columns(
+                    centers=np.asarray([c for c, _ in boxes], np.float32).reshape(-1, 2),
+                    half_sizes=np.asarray([h for _, h in boxes], np.float32).reshape(-1, 2),
+                ).partition([int(d.window is not None) for d in shown]),
+            )
         # path lengths (metres) of all decisions at once: steps within each path
         step_len = np.where(np.abs(np.diff(path_cells, axis=0)).sum(axis=1) == 2, math.sqrt(2), 1.0)
         ends = np.cumsum(n_path) - 1
@@ -639,26 +654,31 @@ class EpisodeRecorder:
         lengths_m = (cum[ends] - cum[ends - n_path + 1]) * frame.cell_size
         goal_xy = frame.center_of(goals)
         for (step, dmm, d), length, (x, y) in zip(dec, lengths_m, goal_xy.tolist(), strict=True):
-            text = (
-                f"step {step}: goal cell ({d.goal[0]}, {d.goal[1]}) at ({x:.2f}, {y:.2f}) m, "
-                f"score {d.score:.4g}, path {length:.2f} m, {len(d.candidates)} candidates"
-            )
-            text += "".join(f", {k}={v:.4g}" for k, v in d.info.items())
+            # short enough to fit the log's column; the rest goes to /details
+            text = f"step {step}: goal ({x:.1f}, {y:.1f}) m, path {length:.1f} m"
             if d.fallback:
-                text += "; fell back to the nearest frontier outside the window"
+                text += ", fallback"
             self._buf.events.append((step, dmm, text, "WARN" if d.fallback else "INFO"))
+            more = (
+                f"step {step}: goal cell ({d.goal[0]}, {d.goal[1]}), score {d.score:.4g}, "
+                f"{len(d.candidates)} candidates"
+            )
+            more += "".join(f", {k}={v:.4g}" for k, v in d.info.items())
+            if d.fallback:
+                more += "; fell back to the nearest frontier outside the window"
+            self._buf.details.append((step, dmm, more, "WARN" if d.fallback else "INFO"))
 
     def _send_events(self) -> None:
         ev = self._buf.events  # decisions, in step order
         if self._buf.end is not None:
             ev.append(self._buf.end)
-        if not ev:
-            return
-        self.rec.send_columns(
-            "/events",
-            _time_columns([e[0] for e in ev], [e[1] for e in ev]),
-            rr.TextLog.columns(text=[e[2] for e in ev], level=[e[3] for e in ev]),
-        )
+        for path, lines in (("/events", ev), ("/details", self._buf.details)):
+            if lines:
+                self.rec.send_columns(
+                    path,
+                    _time_columns([e[0] for e in lines], [e[1] for e in lines]),
+                    rr.TextLog.columns(text=[e[2] for e in lines], level=[e[3] for e in lines]),
+                )
 
     # ------------------------------------------------------------------ the end
     def finish(self, result: EpisodeResult, document: dict[str, Any] | None = None) -> None:
