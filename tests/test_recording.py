@@ -140,9 +140,9 @@ def test_plans_and_termination_are_logged(nf_room):
     rec, res, *_ = nf_room
     assert len(rec.steps("/world/plan/path", "LineStrips2D:strips")) == res.plans
     texts = [t[0] for t in rec.values("/events", "TextLog:text")]
-    assert sum(": goal (" in t for t in texts) == res.plans
+    assert sum(t.startswith("goal (") for t in texts) == res.plans
     assert texts[-1] == f"step {res.steps}: episode ends: {res.termination}"
-    assert max(len(t) for t in texts[:-1]) <= 60  # short lines; the rest is in /details
+    assert max(len(t) for t in texts[:-1]) <= 50  # short lines; the rest is in /details
     details = [t[0] for t in rec.values("/details", "TextLog:text")]
     assert len(details) == res.plans and all("goal cell (" in t for t in details)
 

@@ -655,7 +655,7 @@ class EpisodeRecorder:
         goal_xy = frame.center_of(goals)
         for (step, dmm, d), length, (x, y) in zip(dec, lengths_m, goal_xy.tolist(), strict=True):
             # short enough to fit the log's column; the rest goes to /details
-            text = f"step {step}: goal ({x:.1f}, {y:.1f}) m, path {length:.1f} m"
+            text = f"goal ({x:.1f}, {y:.1f}) m, path {length:.1f} m"  # the step is a column
             if d.fallback:
                 text += ", fallback"
             self._buf.events.append((step, dmm, text, "WARN" if d.fallback else "INFO"))
