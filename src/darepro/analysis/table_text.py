@@ -324,6 +324,8 @@ def comparisons_markdown(c: pd.DataFrame, cfg: AnalysisConfig) -> str:
         ]
         for _, r in c.iterrows()
     ]
+    if not any(row[-1] for row in rows):  # no comparison needs a note: no empty column
+        headers, rows = headers[:-1], [row[:-1] for row in rows]
     head = (
         "**Paired comparisons.** Δ = method minus reference from the same start location "
         f"(finished episodes of both). {_stats_caption(cfg)}"
