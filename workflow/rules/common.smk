@@ -1,6 +1,7 @@
 """Shared definitions: the validated config, the darepro command, episode lists."""
 
 import json
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -13,7 +14,8 @@ validate(config, "../schemas/config.schema.yaml")
 
 ROOT = Path(workflow.basedir)
 RESULTS = config["results"]
-DAREPRO = f"{shlex.quote(sys.executable)} -m darepro.cli"
+# relative to the working directory, like map_file(): no absolute path in the HTML report
+DAREPRO = f"{shlex.quote(os.path.relpath(sys.executable))} -m darepro.cli"
 
 
 wildcard_constraints:
@@ -28,8 +30,11 @@ wildcard_constraints:
 
 
 def map_file(env):
-    """Absolute path of a clean map file of the config."""
-    return str(ROOT / config["maps"][env])
+    """Path of a clean map file of the config, relative to the working directory.
+
+    Relative, so that the HTML report (which lists every job's input) holds no absolute path.
+    """
+    return os.path.relpath(ROOT / config["maps"][env])
 
 
 def result_files(keys):
