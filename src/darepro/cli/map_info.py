@@ -7,12 +7,7 @@ import json
 from pathlib import Path
 
 from darepro.cli.map_options import add_map_options, raster_options
-from darepro.config import EpisodeConfig
 from darepro.errors import ConfigError
-from darepro.results import check_writable_parent
-from darepro.world import load_world
-from darepro.world.mapinfo import map_info
-from darepro.world.starts import start_cells
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -38,6 +33,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
+    from darepro.config import EpisodeConfig  # here, so that `map-info --help` is instant
+    from darepro.results import check_writable_parent
+    from darepro.world import load_world
+    from darepro.world.mapinfo import map_info
+    from darepro.world.starts import start_cells
+
     if args.picture is not None:
         if Path(args.picture).suffix.lower() not in (".png", ".pdf", ".svg"):
             raise ConfigError(

@@ -7,9 +7,16 @@ image (map_server YAML, PGM, PNG) becomes walls, :func:`raster_options` reads th
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 from darepro.errors import ConfigError
-from darepro.world.raster import MIN_OBSTACLE_M2, RasterOptions
+
+if TYPE_CHECKING:  # the raster module pulls NumPy, SciPy and the simulator's world
+    from darepro.world.raster import RasterOptions
+
+MIN_OBSTACLE_M2 = 0.01
+"""Default of ``--min-obstacle``: :data:`darepro.world.raster.MIN_OBSTACLE_M2`, repeated
+here so that a command's ``--help`` imports nothing heavy (a test keeps the two equal)."""
 
 
 def add_map_options(p: argparse.ArgumentParser) -> None:
@@ -75,6 +82,8 @@ def _floats(text: str | None, flag: str, n: tuple[int, ...]) -> tuple[float, ...
 
 def raster_options(args: argparse.Namespace) -> RasterOptions:
     """Return the :class:`RasterOptions` given on the command line."""
+    from darepro.world.raster import RasterOptions
+
     origin = _floats(args.origin, "--origin", (2, 3))
     at = _floats(args.interior_at, "--interior-at", (2,))
     start_at = getattr(args, "start_at", None)
