@@ -45,14 +45,61 @@ def test_round_trip_through_plain_data():
         ({"seed": True}, r"seed: expected an integer, got True"),
         ({"grid": {"cell_size_m": "big"}}, r"cell_size_m: expected a number, got 'big'"),
         ({"prediction": {"c_p_cells": -2}}, r"c_p_cells: -2\.0 cells is out of range"),
-        ({"planner": {"name": "nope"}}, r"unknown planner 'nope'"),
-        ({"planner": {"name": "nf", "params": {"x": 1}}}, r"planner 'nf' takes no parameters"),
         ({"sensor": 3}, r"config\.sensor: expected a mapping"),
+        ({"planner": {"name": 3}}, r"config\.planner\.name: expected a planner name"),
+        ({"planner": {"params": [1]}}, r"config\.planner\.params: expected a mapping"),
     ],
 )
 def test_bad_values_name_the_key(data, match):
     with pytest.raises(ConfigError, match=match):
         from_mapping(EpisodeConfig, data)
+
+
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        ({"planner": {"name": "nope"}}, r"unknown planner 'nope'"),
+        ({"planner": {"name": "nf", "params": {"x": 1}}}, r"planner 'nf' takes no parameters"),
+        (
+            {"planner": {"name": "ig", "params": {"lambda": 1}}},
+            r"c\.yaml\.planner\.params: unknown key 'lambda' \(did you mean 'lambda_m'\?\)",
+        ),
+        ({"planner": {"name": "ig", "params": {"gain": "best"}}}, r"'best' is not valid"),
+    ],
+)
+def test_planner_params_are_checked_when_the_planner_is_resolved(data, match):
+    from darepro.sim.planners import resolve_planner_config
+
+    c = from_mapping(EpisodeConfig, data)  # plain data: no planner needed to read a config
+    with pytest.raises(ConfigError, match=match):
+        resolve_planner_config(c, "c.yaml")
+
+
+def test_resolving_fills_in_the_planners_defaults():
+    from darepro.sim.planners import resolve_planner_config
+    from darepro.sim.planners.information_gain import InformationGainParams
+
+    c = from_mapping(EpisodeConfig, {"planner": {"name": "ig", "params": {"lambda_m": 2}}})
+    assert c.planner.params == {"lambda_m": 2}
+    r = resolve_planner_config(c)
+    assert r.planner.params == InformationGainParams(lambda_m=2.0)
+    assert to_mapping(r)["planner"]["params"]["gain"] == "naive"
+
+
+def test_reading_a_config_imports_no_planner(tmp_path):
+    import subprocess
+    import sys
+
+    p = tmp_path / "c.yaml"
+    p.write_text("planner:\n  name: ig\n  params:\n    lambda_m: 2\n")
+    code = (
+        "import sys; from darepro.config import load_episode_config; "
+        f"c = load_episode_config({str(p)!r}); "
+        "bad = [m for m in ('darepro.sim.planners', 'numba') if m in sys.modules]; "
+        "print(c.planner.params, bad)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "{'lambda_m': 2} []"
 
 
 def test_yaml_is_loaded_safely_and_validated(tmp_path):

@@ -117,9 +117,9 @@ class PredictionConfig:
 class PlannerConfig:
     """Which planner runs, by registry name, and its own parameters.
 
-    ``params`` is an instance of the planner's parameter dataclass (see
-    :func:`darepro.sim.planners.planner_params_type`); ``None`` for a planner without
-    parameters.
+    ``params`` is plain data (a mapping, as read from YAML) or an instance of the planner's
+    parameter dataclass; ``None`` for the defaults. It is checked against the planner when
+    the planner is loaded (:func:`darepro.sim.planners.resolve_planner_config`), not here.
     """
 
     name: str = "nf"
@@ -280,19 +280,16 @@ def _parse_value(hint: Any, value: Any, meta: Mapping[str, Any], where: str) -> 
 
 
 def _planner_from_mapping(data: Mapping[str, Any], where: str) -> PlannerConfig:
-    # Imported here: the planner registry imports the simulator, which imports this module.
-    from darepro.sim.planners import planner_params_type
-
+    # The parameters stay plain data here: checking them against the planner's dataclass
+    # needs the planner, which darepro.sim.planners.resolve_planner_config loads, so that
+    # reading a config file never imports the planners (and numba).
     name = data.get("name", "nf")
-    if not isinstance(name, str):
+    if not isinstance(name, str) or not name:
         raise ConfigError(f"{where}.name: expected a planner name, got {name!r}")
-    params_type = planner_params_type(name)
     raw = data.get("params")
-    if params_type is None:
-        if raw:
-            raise ConfigError(f"{where}.params: planner {name!r} takes no parameters, got {raw!r}")
-        return PlannerConfig(name=name, params=None)
-    return PlannerConfig(name=name, params=from_mapping(params_type, raw, f"{where}.params"))
+    if raw is not None and not isinstance(raw, Mapping):
+        raise ConfigError(f"{where}.params: expected a mapping of parameters, got {raw!r}")
+    return PlannerConfig(name=name, params=dict(raw) if raw else None)
 
 
 def to_mapping(config: Any) -> Any:

@@ -2,13 +2,14 @@
 
 An episode is identified by :class:`EpisodeKey`: the true environment, where predictions
 come from, the planner and its settings, and the start location. Keys are canonical, so an
-episode that several experiments need runs once:
+episode that several experiments need runs once. What makes a key canonical is declared by
+each planner's :class:`~darepro.sim.planners.PlannerSpec`, never here:
 
-* nearest frontier ignores predictions: its prediction is always ``same`` and it has one
-  variant, ``base``;
-* information gain with ``lambda = 0`` *is* nearest frontier (the same trajectory), so it
-  maps to the nearest-frontier key;
-* the true-gain estimator ignores predictions: prediction ``same`` and no ``c_p``.
+* a planner that ignores predictions (``uses_predictions``; nearest frontier, IG with the
+  true-gain estimator) has prediction ``same`` and no ``c_p`` in its variant;
+* parameter settings that *are* another planner (``collapse``; IG with ``lambda = 0`` is
+  nearest frontier) map to that planner's key;
+* the variant names the settings (``path_params``, then ``cp{c_p}``; ``base`` when empty).
 
 Results path (relative to the results directory)::
 
@@ -16,41 +17,46 @@ Results path (relative to the results directory)::
 
 ``truth`` is a map name of the config (``office``) or ``{name}_cluttered`` (one cluttered
 map per start location); ``prediction`` is ``same``, ``clean`` (the clean map) or
-``cluttered`` (an independently cluttered map, one per start location); ``variant`` is
-``base`` (nf), ``cp{c}`` (da), ``naive_lam{l}_cp{c}`` or ``true_lam{l}`` (ig), with numbers
-written by :func:`fmt` (``inf``, ``-4``, ``0.5``).
+``cluttered`` (an independently cluttered map, one per start location); ``variant`` is, for
+the built-in planners, ``base`` (nf), ``cp{c}`` (da, tsp), ``naive_lam{l}_cp{c}`` or
+``true_lam{l}`` (ig, igsqrt), with numbers written by :func:`fmt` (``inf``, ``-4``, ``0.5``).
+
+The experiments themselves (which planners Table I, the figures and the baselines table
+compare) are the paper's and the workflow config's: :data:`PAPER_METHODS` names the paper's
+three, the ``baselines`` section of the config lists the others.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from darepro.errors import ConfigError
+from darepro.errors import ConfigError, UnknownNameError
+from darepro.sim.planners import fmt, get_planner
 
-EXPERIMENTS = ("table1", "fig1", "fig4", "fig5", "table2")
+EXPERIMENTS = ("table1", "fig1", "fig4", "fig5", "table2", "baselines")
 CLUTTERED = "_cluttered"
 
 
-def fmt(x: float) -> str:
-    """Write a number for a path: ``inf``, ``-4``, ``2``, ``0.5`` (shortest exact form).
+PREDICTIONS = ("same", "clean", "cluttered")
+"""Where an episode's predictions come from (see the module docstring)."""
 
-    >>> [fmt(v) for v in (float("inf"), -4.0, 2, 0.5, 1e-3)]
-    ['inf', '-4', '2', '0.5', '0.001']
-    """
-    v = float(x)
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    if v == int(v):
-        return str(int(v))
-    return repr(v)
+NF, DA, IG = "nf", "da", "ig"
+"""The paper's methods (Table I, Figs. 1, 4, 5, Table II): nearest frontier, the reference
+of every paired comparison, distance advantage and information gain."""
+PAPER_METHODS = (NF, DA, IG)
 
 
 def _num(text: str) -> float:
     return math.inf if text == "inf" else float(text)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return fmt(value)
+    return str(value)
 
 
 @dataclass(frozen=True, order=True)
@@ -64,7 +70,7 @@ class EpisodeKey:
     prediction : str
         ``same``, ``clean`` or ``cluttered``.
     planner : str
-        ``nf``, ``da`` or ``ig``.
+        Registry name of the planner.
     variant : str
         Planner settings, canonical (see the module docstring).
     start : int
@@ -92,42 +98,56 @@ class EpisodeKey:
 
     def settings(self) -> dict[str, str]:
         """Return the ``--set`` assignments of this episode's planner settings."""
-        if self.planner == "nf":
-            return {}
-        if self.planner == "da":
-            m = re.fullmatch(r"cp(.+)", self.variant)
-            assert m is not None
-            return {"prediction.c_p_cells": m.group(1)}
-        m = re.fullmatch(r"(naive)_lam(.+)_cp(.+)|(true)_lam(.+)", self.variant)
-        assert m is not None
-        if m.group(1):
-            return {
-                "planner.params.gain": "naive",
-                "planner.params.lambda_m": m.group(2),
-                "prediction.c_p_cells": m.group(3),
-            }
-        return {"planner.params.gain": "true", "planner.params.lambda_m": m.group(5)}
+        spec = get_planner(self.planner)
+        raw, c_p = spec.parse_variant(self.variant)
+        out = {f"planner.params.{k}": _text(v) for k, v in raw.items()}
+        if spec.predicts(raw):
+            out["prediction.c_p_cells"] = fmt(c_p)
+        return out
+
+
+def episode_key(
+    truth: str,
+    prediction: str,
+    planner: str,
+    params: Mapping[str, Any] | None,
+    c_p: float,
+    start: int,
+) -> EpisodeKey:
+    """Return the canonical key of ``planner`` with ``params`` (plain data) and ``c_p``.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown planner or bad parameters.
+
+    """
+    spec = get_planner(planner)
+    full = spec.plain_params(params)
+    if spec.collapse is not None:
+        other = spec.collapse(full)
+        if other is not None and other != planner:
+            return episode_key(truth, prediction, other, None, c_p, start)
+    if not spec.predicts(full):
+        prediction = "same"
+    return EpisodeKey(truth, prediction, planner, spec.variant(full, c_p), int(start))
 
 
 def nf_key(truth: str, start: int) -> EpisodeKey:
     """Return the nearest-frontier episode on ``truth`` from ``start``."""
-    return EpisodeKey(truth, "same", "nf", "base", start)
+    return episode_key(truth, "same", NF, None, math.inf, start)
 
 
 def da_key(truth: str, prediction: str, c_p: float, start: int) -> EpisodeKey:
     """Return a distance-advantage episode."""
-    return EpisodeKey(truth, prediction, "da", f"cp{fmt(c_p)}", start)
+    return episode_key(truth, prediction, DA, None, c_p, start)
 
 
 def ig_key(
     truth: str, prediction: str, gain: str, lam: float, c_p: float, start: int
 ) -> EpisodeKey:
     """Return an information-gain episode, canonical (``lambda = 0`` is nearest frontier)."""
-    if float(lam) == 0.0:
-        return nf_key(truth, start)
-    if gain == "true":
-        return EpisodeKey(truth, "same", "ig", f"true_lam{fmt(lam)}", start)
-    return EpisodeKey(truth, prediction, "ig", f"naive_lam{fmt(lam)}_cp{fmt(c_p)}", start)
+    return episode_key(truth, prediction, IG, {"gain": gain, "lambda_m": lam}, c_p, start)
 
 
 def parse_key(
@@ -142,38 +162,63 @@ def parse_key(
 
     """
     k = EpisodeKey(truth, prediction, planner, variant, int(start))
-    if prediction not in ("same", "clean", "cluttered"):
+    if prediction not in PREDICTIONS:
         raise ConfigError(
             f"episode {k.directory}: prediction {prediction!r} is not same, clean or cluttered"
         )
-    patterns = {
-        "nf": r"base",
-        "da": r"cp(inf|-?[0-9.e+-]+)",
-        "ig": r"naive_lam-?[0-9.e+-]+_cp(inf|[0-9.e+-]+)|true_lam-?[0-9.e+-]+",
-    }
-    if planner not in patterns or not re.fullmatch(patterns[planner], variant):
+    try:
+        spec = get_planner(planner)
+    except UnknownNameError as exc:
         raise ConfigError(
-            f"episode {k.directory}: {variant!r} is not a variant of planner {planner!r}"
-        )
-    canonical = {
-        "nf": lambda: nf_key(truth, k.start),
-        "da": lambda: k,
-        "ig": lambda: ig_key(truth, prediction, *_ig_parts(variant), k.start),
-    }[planner]()
-    if planner == "nf" and prediction != "same":
-        canonical = nf_key(truth, k.start)
+            f"episode {k.directory}: {variant!r} is not a variant of planner {planner!r} ({exc})"
+        ) from None
+    try:
+        raw, c_p = spec.parse_variant(variant)
+    except ConfigError as exc:
+        raise ConfigError(f"episode {k.directory}: {exc}") from None
+    canonical = episode_key(truth, prediction, planner, raw, c_p, k.start)
     if canonical != k:
         raise ConfigError(f"episode {k.directory} is not canonical; it is {canonical.directory}")
     return k
 
 
-def _ig_parts(variant: str) -> tuple[str, float, float]:
-    m = re.fullmatch(r"naive_lam(.+)_cp(.+)", variant)
-    if m:
-        return "naive", _num(m.group(1)), _num(m.group(2))
-    m2 = re.fullmatch(r"true_lam(.+)", variant)
-    assert m2 is not None
-    return "true", _num(m2.group(1)), math.inf
+@dataclass(frozen=True)
+class PlannerEntry:
+    """One planner of a workflow config list: a name (or reference) and its parameters."""
+
+    name: str
+    params: Mapping[str, Any] | None = None
+
+
+def planner_entries(value: Any, where: str) -> list[PlannerEntry]:
+    """Read a config list of planners.
+
+    Each entry is a name, a ``module:function`` reference or ``{name: ..., params: {...}}``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where`` and the bad entry.
+
+    """
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f"{where}: expected a non-empty list of planners, got {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, str):
+            out.append(PlannerEntry(item))
+        elif (
+            isinstance(item, Mapping)
+            and isinstance(item.get("name"), str)
+            and set(item) <= {"name", "params"}
+            and isinstance(item.get("params") or {}, Mapping)
+        ):
+            out.append(PlannerEntry(item["name"], item.get("params")))
+        else:
+            raise ConfigError(
+                f"{where}[{i}]: {item!r}; expected a planner name or {{name: ..., params: ...}}"
+            )
+    return out
 
 
 def _starts(config: Mapping[str, Any]) -> range:
@@ -194,15 +239,35 @@ def episodes_for(config: Mapping[str, Any], experiment: str) -> list[EpisodeKey]
     lam = float(config["lambda_default"])
     inf = math.inf
     keys: set[EpisodeKey] = set()
-    if experiment in ("table1", "fig4"):
-        envs = config["table1"]["envs"] if experiment == "table1" else [config["fig4"]["env"]]
-        for env in envs:
+    if experiment == "table1":
+        for env in config["table1"]["envs"]:
             for k in _starts(config):
                 keys |= {
                     nf_key(env, k),
                     da_key(env, "same", inf, k),
                     ig_key(env, "same", "naive", lam, inf, k),
                 }
+    elif experiment == "fig4":
+        env = config["fig4"]["env"]
+        listed = config["fig4"].get("planners")
+        for k in _starts(config):
+            if listed is None:
+                keys |= {
+                    nf_key(env, k),
+                    da_key(env, "same", inf, k),
+                    ig_key(env, "same", "naive", lam, inf, k),
+                }
+            else:
+                for e in planner_entries(listed, "fig4.planners"):
+                    keys.add(episode_key(env, "same", e.name, e.params, inf, k))
+    elif experiment == "baselines":
+        sec = config.get("baselines")
+        if sec is not None:
+            entries = planner_entries(sec.get("planners"), "baselines.planners")
+            for env in sec["envs"]:
+                for k in _starts(config):
+                    for e in entries:
+                        keys.add(episode_key(env, "same", e.name, e.params, inf, k))
     elif experiment == "fig1":
         env = config["fig1"]["env"]
         for k in _starts(config):

@@ -21,7 +21,7 @@ from darepro.recording import (
 )
 from darepro.results import result_document, write_result
 from darepro.sim.episode import Episode, StepRecord
-from darepro.sim.planners import get_planner
+from darepro.sim.planners import get_planner, resolve_planner_config
 from darepro.world import load_world
 from darepro.world.starts import start_cells
 from darepro.world.truth import World
@@ -341,6 +341,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.sets:
         config = apply_sets(config, args.sets)
+    config = resolve_planner_config(config, str(args.config or "config"))
     for job in plan_jobs(args, config):
         run_job(job, config, record, args.quiet, args.start_at)
     return 0

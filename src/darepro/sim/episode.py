@@ -28,7 +28,13 @@ from darepro.grid import FREE, UNKNOWN
 from darepro.sim.lidar import Scan, first_ray_angle, scan
 from darepro.sim.mapping import footprint
 from darepro.sim.paths import PathSearch
-from darepro.sim.planners import Decision, PlanningContext, check_decision, get_planner
+from darepro.sim.planners import (
+    Decision,
+    PlanningContext,
+    check_decision,
+    get_planner,
+    resolve_planner_config,
+)
 from darepro.sim.robot_map import MapUpdate, RobotMap
 from darepro.sim.services import EpisodeServices
 from darepro.world.truth import World
@@ -153,7 +159,7 @@ class Episode:
     ) -> None:
         self.world = world
         self.start = world.check_start(start)
-        self.config = config
+        self.config = config = resolve_planner_config(config)
         spec = get_planner(config.planner.name)
         self.planner_name = spec.name
         self._plan = spec.bind(config.planner.params)

@@ -21,13 +21,13 @@ In a corridor wide enough, rule 2 keeps the path on the centre line.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from darepro.errors import DareproError
 from darepro.grid import FREE, NEIGHBOURS_8, SQRT2
 
 PENALTY_SCALE = 16
@@ -105,33 +105,125 @@ def update_penalty(
     penalty[wr0:wr1, wc0:wc1] = np.rint(PENALTY_SCALE * (cap - inner)).astype(np.int64)
 
 
-@dataclass(eq=False)
+class StaleSearchError(DareproError):
+    """A :class:`SearchResult` was read after its :class:`PathSearch` ran another search."""
+
+
 class SearchResult:
     """Cells settled by one search from ``source``, in settle order.
 
     Lengths are in cells; multiply by the cell size for metres. Only cells in ``settled``
     have valid lengths and predecessors.
+
+    ``settled`` and ``targets_found`` are the result's own arrays. The per-cell arrays
+    (``n_orth``, ``n_diag``, ``penalty``, ``pred``, and so :meth:`length` and
+    :meth:`path_to`) are the search's work arrays, shared to keep a search's cost
+    proportional to the cells it settles: they hold this result only until the search
+    runs again. Reading them after that raises :class:`StaleSearchError` instead of
+    returning another search's numbers; :meth:`detached` copies them to keep a result.
     """
 
-    source: int
-    settled: NDArray[np.int64]
-    n_orth: NDArray[np.int32]
-    n_diag: NDArray[np.int32]
-    penalty: NDArray[np.int64]
-    pred: NDArray[np.int64]
-    width: int
-    targets_found: NDArray[np.int64]
+    __slots__ = (
+        "_n_diag",
+        "_n_orth",
+        "_owner",
+        "_pen",
+        "_pred",
+        "_stamp",
+        "settled",
+        "source",
+        "targets_found",
+        "width",
+    )
+
+    def __init__(
+        self,
+        source: int,
+        settled: NDArray[np.int64],
+        n_orth: NDArray[np.int32],
+        n_diag: NDArray[np.int32],
+        penalty: NDArray[np.int64],
+        pred: NDArray[np.int64],
+        width: int,
+        targets_found: NDArray[np.int64],
+        owner: PathSearch | None = None,
+    ) -> None:
+        self.source = source
+        self.settled = settled
+        self._n_orth = n_orth
+        self._n_diag = n_diag
+        self._pen = penalty
+        self._pred = pred
+        self.width = width
+        self.targets_found = targets_found
+        self._owner = owner
+        self._stamp = owner._stamp if owner is not None else 0
+
+    def _check(self) -> None:
+        owner = self._owner
+        if owner is not None and owner._stamp != self._stamp:
+            raise StaleSearchError(
+                f"search result from cell {divmod(self.source, self.width)} read after search "
+                f"{owner._stamp} replaced it (it was search {self._stamp}); keep a result "
+                "across searches with SearchResult.detached(), or search again"
+            )
+
+    @property
+    def valid(self) -> bool:
+        """Whether the per-cell arrays still hold this result."""
+        return self._owner is None or self._owner._stamp == self._stamp
+
+    @property
+    def n_orth(self) -> NDArray[np.int32]:
+        """Orthogonal steps of each settled cell's path (index by flat cell)."""
+        self._check()
+        return self._n_orth
+
+    @property
+    def n_diag(self) -> NDArray[np.int32]:
+        """Diagonal steps of each settled cell's path (index by flat cell)."""
+        self._check()
+        return self._n_diag
+
+    @property
+    def penalty(self) -> NDArray[np.int64]:
+        """Wall penalty of each settled cell's path (index by flat cell)."""
+        self._check()
+        return self._pen
+
+    @property
+    def pred(self) -> NDArray[np.int64]:
+        """Predecessor of each settled cell (index by flat cell)."""
+        self._check()
+        return self._pred
+
+    def detached(self) -> SearchResult:
+        """Return a copy that owns its arrays and so stays valid after later searches."""
+        self._check()
+        return SearchResult(
+            self.source,
+            self.settled,
+            self._n_orth.copy(),
+            self._n_diag.copy(),
+            self._pen.copy(),
+            self._pred.copy(),
+            self.width,
+            self.targets_found,
+        )
 
     def length(self, idx: NDArray[np.int64] | int) -> NDArray[np.float64]:
         """Return path lengths (cells) to settled flat indices."""
+        self._check()
         i = np.asarray(idx, dtype=np.int64)
-        return self.n_orth[i].astype(np.float64) + SQRT2 * self.n_diag[i].astype(np.float64)
+        return self._n_orth[i].astype(np.float64) + SQRT2 * self._n_diag[i].astype(np.float64)
 
     def path_to(self, idx: int) -> NDArray[np.int64]:
         """Return the cells ``(row, col)`` from the source to settled cell ``idx``, shape (K, 2)."""
+        self._check()
+        pred = self._pred
         out = [int(idx)]
         while out[-1] != self.source:
-            out.append(int(self.pred[out[-1]]))
+            out.append(int(pred[out[-1]]))
         flat = np.array(out[::-1], dtype=np.int64)
         return np.stack([flat // self.width, flat % self.width], axis=1)
 
@@ -140,7 +232,8 @@ class PathSearch:
     """Dijkstra searches on one grid size, reusing work arrays between searches.
 
     Each search costs time in proportion to the cells it settles, not to the grid, because
-    arrays are stamped rather than cleared. Results of a search stay valid until the next.
+    arrays are stamped rather than cleared. Results of a search stay valid until the next
+    (a later read raises :class:`StaleSearchError`; see :class:`SearchResult`).
     """
 
     def __init__(self, shape: tuple[int, int]) -> None:
@@ -245,6 +338,7 @@ class PathSearch:
             pred=self._pred,
             width=w,
             targets_found=found,
+            owner=self,
         )
 
 

@@ -1,10 +1,11 @@
-"""Planners as small strategies, chosen by name from a registry.
+"""Planners as small strategies, each declared once by a :class:`PlannerSpec`.
 
-Adding a planner takes one function::
+A planner is one file. It registers a function, and everything the command line, the
+workflow, the tables and the figures need to know about it is declared in the same call::
 
     from darepro.sim.planners import register_planner
 
-    @register_planner("farthest")
+    @register_planner("farthest", label="Farthest", colour="#dd8452", uses_predictions=False)
     def farthest_frontier(ctx):
         \"\"\"Go to the farthest reachable frontier.\"\"\"
         res = ctx.search_from_robot()
@@ -15,17 +16,36 @@ Adding a planner takes one function::
 
 A planner with parameters also names a frozen dataclass; its fields become the
 ``planner.params`` keys of the config and the function is called as ``plan(ctx, params)``.
-Every registered planner is run through the same contract checks in the tests.
+
+Where planners come from (:func:`get_planner`):
+
+* the built-in modules of this package;
+* the entry-point group ``darepro.planners`` of installed distributions (the entry point's
+  name is the planner's name; loading it imports the module, which registers the planner);
+* a reference ``package.module:function`` anywhere a name is accepted (CLI ``--planner``,
+  workflow configs): the module is imported and the function is the planner. Its registry
+  name is the reference itself, so another process can find it again.
+
+Configs keep a planner's parameters as plain data (:class:`~darepro.config.PlannerConfig`);
+:func:`resolve_planner_config` checks them against the planner's dataclass and fills in
+the defaults, so reading a YAML file never imports a planner.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
 import inspect
-from collections.abc import Callable
-from dataclasses import dataclass
+import math
+import pkgutil
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import metadata
 from typing import Any
 
-from darepro.errors import UnknownNameError
+from darepro.config import EpisodeConfig, PlannerConfig, from_mapping, to_mapping
+from darepro.errors import ConfigError, UnknownNameError
 from darepro.sim.planners.base import (
     Decision,
     PlannerContractError,
@@ -34,6 +54,7 @@ from darepro.sim.planners.base import (
 )
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "Decision",
     "PlannerContractError",
     "PlannerSpec",
@@ -43,90 +64,342 @@ __all__ = [
     "planner_names",
     "planner_params_type",
     "register_planner",
+    "resolve_planner_config",
 ]
+
+ENTRY_POINT_GROUP = "darepro.planners"
+"""Entry-point group through which installed distributions provide planners."""
+
+_NAME = re.compile(r"[a-z][a-z0-9_-]*")
+_REF = re.compile(r"[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*")
+
+Params = Mapping[str, Any]
+"""A planner's parameters as plain data (field name -> value), defaults filled in."""
+
+
+def fmt(x: float) -> str:
+    """Write a number for a path: ``inf``, ``-4``, ``2``, ``0.5`` (shortest exact form).
+
+    >>> [fmt(v) for v in (float("inf"), -4.0, 2, 0.5, 1e-3)]
+    ['inf', '-4', '2', '0.5', '0.001']
+    """
+    v = float(x)
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    if v == int(v):
+        return str(int(v))
+    return repr(v)
 
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """A registered planner.
+    """A registered planner: the one place that says everything about it.
 
     Parameters
     ----------
     name : str
-        Registry name (``"nf"``, ``"da"``, ``"ig"``, ...).
+        Registry name (``"nf"``, ``"da"``, ...), also its directory in result paths and its
+        ``planner`` in episode tables.
     fn : callable
         ``fn(ctx)`` or ``fn(ctx, params)`` returning a :class:`Decision` or None.
     params_type : type or None
         Frozen dataclass of the planner's parameters.
     summary : str
         First line of the function's docstring.
+    label : str
+        Short name in tables and legends (default: the name in capitals).
+    title : str
+        Long name, as a paper would write it (default: the label).
+    colour : str
+        Matplotlib colour of the planner in every figure.
+    marker : str
+        Matplotlib marker of the planner in every figure.
+    colours : mapping of str to str
+        Colours of variants, keyed by the value of the parameter ``gain`` (for example IG
+        with true gain), used where a figure shows both.
+    uses_predictions : bool or callable
+        Whether the planner reads the map predictions (``config.prediction``), or a function
+        of its parameters saying so. A planner that does not gets one episode whatever the
+        predictions (prediction ``same``, no ``c_p`` in its path or table row).
+    collapse : callable, optional
+        ``collapse(params) -> name or None``: the planner these parameter settings are
+        exactly (IG at ``lambda = 0`` is nearest frontier), so that the episode runs once.
+    path_params : tuple of (str, str)
+        ``(prefix, field)`` pairs: the parameters written into the variant of a result path,
+        in order, each as ``prefix + value``. Default: every field, prefixed by its name
+        without underscores. See :meth:`variant`.
 
     """
 
     name: str
     fn: Callable[..., Decision | None]
-    params_type: type | None
-    summary: str
+    params_type: type | None = None
+    summary: str = ""
+    label: str = ""
+    title: str = ""
+    colour: str = "#7f7f7f"
+    marker: str = "o"
+    colours: Mapping[str, str] = field(default_factory=dict)
+    uses_predictions: bool | Callable[[Params], bool] = True
+    collapse: Callable[[Params], str | None] | None = None
+    path_params: tuple[tuple[str, str], ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not self.label:
+            object.__setattr__(self, "label", self.name.upper())
+        if not self.title:
+            object.__setattr__(self, "title", self.label)
+        if self.path_params is None:
+            fields = dataclasses.fields(self.params_type) if self.params_type else ()
+            object.__setattr__(
+                self, "path_params", tuple((f.name.replace("_", ""), f.name) for f in fields)
+            )
+
+    # -- parameters ------------------------------------------------------------------
+
+    def params(self, raw: Any = None, where: str = "config.planner.params") -> Any:
+        """Return the parameter dataclass instance for ``raw`` (plain data, an instance, None).
+
+        Raises
+        ------
+        ConfigError
+            For an unknown key, a wrong type or a value out of range (naming ``where``), or
+            parameters given to a planner without any.
+
+        """
+        if self.params_type is None:
+            if raw:
+                raise ConfigError(
+                    f"{where}: planner {self.name!r} takes no parameters, got {raw!r}"
+                )
+            return None
+        if isinstance(raw, self.params_type):
+            return raw
+        if dataclasses.is_dataclass(raw) and not isinstance(raw, type):
+            raise ConfigError(
+                f"{where}: planner {self.name!r} expects {self.params_type.__name__}, got {raw!r}"
+            )
+        return from_mapping(self.params_type, raw, where)
+
+    def plain_params(self, raw: Any = None) -> dict[str, Any]:
+        """Return the parameters as plain data with every default filled in."""
+        p = self.params(raw)
+        return {} if p is None else dict(to_mapping(p))
+
+    def predicts(self, params: Any = None) -> bool:
+        """Whether the planner reads predictions under these parameters."""
+        if callable(self.uses_predictions):
+            return bool(self.uses_predictions(self.plain_params(params)))
+        return bool(self.uses_predictions)
 
     def bind(self, params: Any) -> Callable[[PlanningContext], Decision | None]:
-        """Return ``plan(ctx)`` with the parameters bound."""
+        """Return ``plan(ctx)`` with the parameters bound (checked, defaults filled in)."""
         if self.params_type is None:
+            self.params(params)
             return self.fn
-        if params is None:
-            params = self.params_type()
-        if not isinstance(params, self.params_type):
-            raise TypeError(
-                f"planner {self.name!r} expects {self.params_type.__name__}, got {params!r}"
-            )
+        bound = self.params(params)
         fn = self.fn
 
         def plan(ctx: PlanningContext) -> Decision | None:
-            return fn(ctx, params)
+            return fn(ctx, bound)
 
         return plan
+
+    # -- result paths ----------------------------------------------------------------
+
+    def variant(self, params: Any, c_p: float) -> str:
+        """Name these settings in a result path: ``{prefix}{value}_..._cp{c_p}``, or ``base``.
+
+        The ``cp`` part appears only for a planner that uses predictions.
+        """
+        p = self.plain_params(params)
+        parts = []
+        for prefix, name in self.path_params or ():
+            value = p[name]
+            text = (
+                fmt(value)
+                if isinstance(value, int | float) and not isinstance(value, bool)
+                else str(value)
+            )
+            if "_" in text or "/" in text:
+                raise ConfigError(
+                    f"planner {self.name!r}: parameter {name} = {value!r} cannot be written "
+                    "into a result path (no '_' or '/')"
+                )
+            parts.append(f"{prefix}{text}")
+        if self.predicts(p):
+            parts.append(f"cp{fmt(c_p)}")
+        return "_".join(parts) or "base"
+
+    def parse_variant(self, variant: str) -> tuple[dict[str, Any], float]:
+        """Invert :meth:`variant`: return (parameters as plain data, ``c_p``).
+
+        Raises
+        ------
+        ConfigError
+            When ``variant`` is not a variant of this planner.
+
+        """
+        bad = ConfigError(f"{variant!r} is not a variant of planner {self.name!r}")
+        names = list(self.path_params or ())
+        parts = [] if variant == "base" else variant.split("_")
+        raw: dict[str, Any] = {}
+        for prefix, name in names:
+            if not parts or not parts[0].startswith(prefix):
+                raise bad
+            raw[name] = _plain_value(parts.pop(0)[len(prefix) :])
+        c_p = math.inf
+        try:
+            p = self.plain_params(raw)
+        except ConfigError:
+            raise bad from None
+        if self.predicts(p):
+            if len(parts) != 1 or not parts[0].startswith("cp"):
+                raise bad
+            try:
+                c_p = float(parts[0][2:])
+            except ValueError:
+                raise bad from None
+            if math.isnan(c_p) or c_p < 0:
+                raise bad
+        elif parts:
+            raise bad
+        return raw, c_p
+
+
+def _plain_value(text: str) -> Any:
+    if text == "inf":
+        return "inf"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 _REGISTRY: dict[str, PlannerSpec] = {}
 
 
 def register_planner(
-    name: str, params: type | None = None
+    name: str, params: type | None = None, **declared: Any
 ) -> Callable[[Callable[..., Decision | None]], Callable[..., Decision | None]]:
     """Register a planner function under ``name`` (decorator).
 
     Parameters
     ----------
     name : str
-        Registry name; must be new.
+        Registry name: new; lower case letters, digits, ``_`` and ``-``, starting with a
+        letter.
     params : type, optional
         Frozen dataclass of the planner's parameters.
+    **declared
+        The other fields of :class:`PlannerSpec` (``label``, ``colour``,
+        ``uses_predictions``, ...).
 
     """
+    if not _NAME.fullmatch(name) and not _REF.fullmatch(name):
+        raise ValueError(
+            f"planner name {name!r}: expected lower case letters, digits, '_' and '-', "
+            "starting with a letter"
+        )
+    unknown = set(declared) - {f.name for f in dataclasses.fields(PlannerSpec)}
+    if unknown or {"name", "fn", "params_type", "summary"} & set(declared):
+        raise TypeError(f"register_planner({name!r}): unknown spec fields {sorted(declared)}")
 
     def deco(fn: Callable[..., Decision | None]) -> Callable[..., Decision | None]:
         if name in _REGISTRY and _REGISTRY[name].fn is not fn:
             raise ValueError(f"a planner named {name!r} is already registered")
-        n_args = len(inspect.signature(fn).parameters)
-        expected = 1 if params is None else 2
-        if n_args != expected:
-            raise TypeError(
-                f"planner {name!r}: expected a function of {expected} argument(s) "
-                f"({'ctx' if params is None else 'ctx, params'}), got {n_args}"
-            )
+        _check_arity(name, fn, params)
         doc = inspect.getdoc(fn) or ""
-        _REGISTRY[name] = PlannerSpec(name, fn, params, doc.splitlines()[0] if doc else "")
+        spec = PlannerSpec(name, fn, params, doc.splitlines()[0] if doc else "", **declared)
+        _REGISTRY[name] = spec
+        fn.__darepro_planner__ = spec  # type: ignore[attr-defined]
         return fn
 
     return deco
 
 
+def _check_arity(name: str, fn: Callable[..., Any], params: type | None) -> None:
+    n_args = len(inspect.signature(fn).parameters)
+    expected = 1 if params is None else 2
+    if n_args != expected:
+        raise TypeError(
+            f"planner {name!r}: expected a function of {expected} argument(s) "
+            f"({'ctx' if params is None else 'ctx, params'}), got {n_args}"
+        )
+
+
 def get_planner(name: str) -> PlannerSpec:
-    """Return the registered planner ``name``; an unknown name lists the valid ones."""
+    """Return the planner ``name``: registered, an entry point, or ``package.module:function``.
+
+    Raises
+    ------
+    UnknownNameError
+        For an unknown name (listing the valid ones).
+    ConfigError
+        When a ``module:function`` reference or an entry point cannot be loaded.
+
+    """
     _load_builtin()
-    try:
+    if name in _REGISTRY:
         return _REGISTRY[name]
-    except KeyError:
-        raise UnknownNameError("planner", name, _REGISTRY) from None
+    if _REF.fullmatch(name):
+        return _load_reference(name)
+    if _NAME.fullmatch(name) and _load_entry_point(name):
+        return _REGISTRY[name]
+    raise UnknownNameError("planner", name, planner_names()) from None
+
+
+def _load_reference(ref: str) -> PlannerSpec:
+    module_name, attr = ref.split(":")
+    try:
+        module = importlib.import_module(module_name)
+        fn = getattr(module, attr)
+    except (ImportError, AttributeError) as exc:
+        raise ConfigError(
+            f"planner {ref!r}: cannot load {attr} from module {module_name} ({exc}); expected "
+            "package.module:function of an importable module"
+        ) from exc
+    spec: PlannerSpec | None = getattr(fn, "__darepro_planner__", None)
+    if spec is None:
+        if not callable(fn):
+            raise ConfigError(f"planner {ref!r}: {attr} is not a function")
+        _check_arity(ref, fn, None)
+        doc = inspect.getdoc(fn) or ""
+        spec = PlannerSpec(ref, fn, None, doc.splitlines()[0] if doc else "", label=attr)
+    else:
+        spec = dataclasses.replace(spec, name=ref)
+    _REGISTRY[ref] = spec
+    return spec
+
+
+def _entry_points() -> dict[str, metadata.EntryPoint]:
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _load_entry_point(name: str) -> bool:
+    ep = _entry_points().get(name)
+    if ep is None:
+        return False
+    try:
+        obj = ep.load()
+    except Exception as exc:
+        raise ConfigError(
+            f"planner {name!r}: entry point {ep.value!r} of group {ENTRY_POINT_GROUP} fails to "
+            f"load ({exc!r})"
+        ) from exc
+    if name not in _REGISTRY:
+        spec: PlannerSpec | None = getattr(obj, "__darepro_planner__", None)
+        if spec is None:
+            raise ConfigError(
+                f"planner {name!r}: entry point {ep.value!r} is not a function registered with "
+                "darepro.sim.planners.register_planner"
+            )
+        _REGISTRY[name] = dataclasses.replace(spec, name=name)
+    return True
 
 
 def planner_params_type(name: str) -> type | None:
@@ -134,12 +407,47 @@ def planner_params_type(name: str) -> type | None:
     return get_planner(name).params_type
 
 
-def planner_names() -> list[str]:
-    """Return the names of all registered planners, sorted."""
+def planner_names(entry_points: bool = True) -> list[str]:
+    """Return the names of all registered planners (and installed entry points), sorted."""
     _load_builtin()
-    return sorted(_REGISTRY)
+    names = set(_REGISTRY)
+    if entry_points:
+        names |= set(_entry_points())
+    return sorted(names)
+
+
+def planner_specs() -> list[PlannerSpec]:
+    """Return the spec of every known planner (entry points loaded), sorted by name."""
+    return [get_planner(n) for n in planner_names()]
+
+
+def resolve_planner_config(config: EpisodeConfig, where: str = "config") -> EpisodeConfig:
+    """Return ``config`` with its planner's parameters checked, defaults filled in, as data.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown planner or a bad parameter (naming ``where``).
+
+    """
+    pc = config.planner
+    spec = get_planner(pc.name)
+    params = spec.params(pc.params, f"{where}.planner.params")
+    return dataclasses.replace(config, planner=PlannerConfig(pc.name, params))
+
+
+_SHARED_MODULES = frozenset({"base", "local"})
+"""Modules of this package that hold shared code, not a planner."""
+_loaded = False
 
 
 def _load_builtin() -> None:
-    # The built-in planners register themselves on import.
-    from darepro.sim.planners import distance_advantage, information_gain, nearest  # noqa: F401
+    # Every other module of this package declares its planner on import: adding a built-in
+    # planner is adding one file here.
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if not info.name.startswith("_") and info.name not in _SHARED_MODULES:
+            importlib.import_module(f"{__name__}.{info.name}")

@@ -23,7 +23,7 @@ _BOUND_SLACK = 1e-9
 """Relative widening of the farness upper bounds, so float rounding never prunes the best."""
 
 
-@register_planner("da")
+@register_planner("da", label="DA", title="Dist. Adv.", colour="#55a868", marker="s")
 def distance_advantage(ctx: PlanningContext) -> Decision | None:
     """Distance advantage: ``t* = argmax_t ( mean_{s' in R} d(t, s') - d(s, t) )`` (eq. 5).
 

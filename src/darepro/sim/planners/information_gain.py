@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,7 +66,28 @@ class InformationGainParams:
     )
 
 
-@register_planner("ig", params=InformationGainParams)
+def _ig_uses_predictions(params: Mapping[str, Any]) -> bool:
+    """Only the naive estimator reads predictions; the true one uses the real scans."""
+    return bool(params["gain"] != "true")
+
+
+def _ig_collapse(params: Mapping[str, Any]) -> str | None:
+    """At ``lambda = 0`` the utility is ``-d``: nearest frontier, the same trajectory."""
+    return "nf" if float(params["lambda_m"]) == 0.0 else None
+
+
+@register_planner(
+    "ig",
+    params=InformationGainParams,
+    label="IG",
+    title="IG Max.",
+    colour="#c44e52",
+    colours={"true": "#8172b2"},
+    marker="^",
+    uses_predictions=_ig_uses_predictions,
+    collapse=_ig_collapse,
+    path_params=(("", "gain"), ("lam", "lambda_m")),
+)
 def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Decision | None:
     """Information gain: ``t* = argmax_t ( lambda * log G(s, t) - d(s, t) )`` (eq. 4).
 

@@ -6,7 +6,14 @@ from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
 
 
-@register_planner("nf")
+@register_planner(
+    "nf",
+    label="NF",
+    title="Nearest Frontier",
+    colour="#4c72b0",
+    marker="o",
+    uses_predictions=False,
+)
 def nearest_frontier(ctx: PlanningContext) -> Decision | None:
     """Nearest frontier: ``t* = argmin_{t in F} d(s, t)`` (eq. 3).
 
