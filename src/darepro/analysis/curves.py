@@ -139,17 +139,18 @@ def peak_mean_frontier(curves: list[Curve], grid: NDArray[np.float64]) -> float:
 def method_curves(
     frame: pd.DataFrame, cfg: AnalysisConfig
 ) -> list[tuple[Method, list[Curve], int]]:
-    """Return the curves of the finished Table I episodes in ``fig4.env``, per method.
+    """Return the curves of the finished Fig. 4 episodes in ``fig4.env``, per method.
 
     Returns
     -------
     list of (Method, list of Curve, int)
-        NF, DA, IG with their finished runs' curves and the number of unfinished runs.
+        The methods of Fig. 4 (``fig4.planners``, else NF, DA, IG) with their finished
+        runs' curves and the number of unfinished runs.
 
     """
     env = required(cfg.fig4_env, cfg, "fig4")
     out = []
-    for m in cfg.table1_methods():
+    for m in cfg.fig4_methods():
         rows = select(frame, env, "same", m)
         done = rows[rows["finished"].astype(bool)]
         out.append((m, read_curves(done), len(rows) - len(done)))

@@ -7,9 +7,11 @@ A row identifies its episode by its fields, never by the directory it was found 
 * ``prediction``: the ``prediction`` tag (``same``, ``clean``, ``cluttered``), else ``same``
   when the predictions came from the true map and the prediction map's stem otherwise;
 * ``planner``, ``gain``, ``lambda_m``, ``c_p``: from the result's ``config`` (authoritative).
-  ``gain`` and ``lambda_m`` apply to ``ig`` only; ``c_p`` (cells, ``inf`` unlimited) to the
-  planners that use predictions: not ``nf``, and not ``ig`` with true gain. A field that
-  does not apply is ``""`` for text and NaN for numbers (an empty CSV cell);
+  ``gain`` and ``lambda_m`` are the planner's parameters of those names (IG, IG-sqrt);
+  ``c_p`` (cells, ``inf`` unlimited) applies to a planner that uses predictions with its
+  parameters, as its :class:`~darepro.sim.planners.PlannerSpec` says (not NF, not IG with
+  true gain). A field that does not apply is ``""`` for text and NaN for numbers (an
+  empty CSV cell);
 * ``start``: the result's start index (its ``start`` tag must agree when both are there).
 
 ``finished`` is False for an episode whose ``termination`` is not
@@ -29,8 +31,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from darepro.errors import DareproError
+from darepro.errors import ConfigError, DareproError
 from darepro.results import read_result
+from darepro.sim.planners import PlannerSpec, get_planner
 from darepro.world.mapfile import write_text_atomic
 
 FINISHED = "no_reachable_frontier"
@@ -135,10 +138,9 @@ def episode_row(doc: Mapping[str, Any], result: str) -> dict[str, Any]:
         params = config["planner"].get("params") or {}
         tags = doc.get("tags") or {}
         c_p = _c_p(config["prediction"]["c_p_cells"])
-        gain, lambda_m = "", math.nan
-        if planner == "ig":
-            gain, lambda_m = str(params["gain"]), float(params["lambda_m"])
-        if planner == "nf" or gain == "true":
+        gain = str(params["gain"]) if "gain" in params else ""
+        lambda_m = float(params["lambda_m"]) if "lambda_m" in params else math.nan
+        if not _spec(planner, result).predicts(params):
             c_p = math.nan
         prediction_map = doc["map"].get("prediction_map")
         default_prediction = "same" if prediction_map is None else Path(prediction_map).stem
@@ -275,6 +277,13 @@ def _nan_equal(frame: pd.DataFrame, row: pd.Series) -> pd.Series:
     for c in KEY_COLUMNS:
         eq &= frame[c].isna() if pd.isna(row[c]) else frame[c] == row[c]
     return eq
+
+
+def _spec(planner: str, result: str) -> PlannerSpec:
+    try:
+        return get_planner(planner)
+    except ConfigError as exc:
+        raise ResultFileError(f"{result}: planner of the result: {exc}") from exc
 
 
 def _c_p(value: Any) -> float:

@@ -7,6 +7,10 @@ about an experiment is hard-coded here: a reduced (smoke) config gives reduced t
 
 A :class:`Method` is a planner with its settings (gain estimator, lambda, prediction range);
 :func:`select` picks its episodes for one (truth, prediction) condition by their fields.
+What a method is called and whether it reads predictions come from its planner's
+:class:`~darepro.sim.planners.PlannerSpec`; which planners an experiment compares, from
+the paper (:data:`darepro.experiments.PAPER_METHODS`) and the workflow config (the
+``baselines`` section, ``fig4.planners``).
 An episode serves every experiment whose selection it matches: the Table I NF runs in the
 office are also Fig. 1's lambda = 0, Fig. 5's NF line and Table II's clean row.
 """
@@ -22,6 +26,9 @@ import pandas as pd
 import yaml
 
 from darepro.errors import ConfigError
+from darepro.experiments import DA, IG, PlannerEntry, planner_entries
+from darepro.experiments import NF as NF_NAME
+from darepro.sim.planners import get_planner
 
 SAME = "same"
 """Prediction tag: the oracle predictions come from the true map."""
@@ -45,11 +52,12 @@ class Method:
     Parameters
     ----------
     planner : str
-        ``nf``, ``da`` or ``ig``.
+        Registry name of the planner.
     gain : str
-        IG gain estimator, ``naive`` or ``true``; ``""`` for other planners.
+        Gain estimator (``naive`` or ``true``) of a planner with a ``gain`` parameter;
+        ``""`` for other planners.
     lambda_m : float
-        IG gain affinity, metres; NaN for other planners.
+        Gain affinity of a planner with a ``lambda_m`` parameter, metres; NaN for others.
     c_p : float
         Prediction range, cells (``inf``: unlimited); NaN for planners without predictions.
 
@@ -69,8 +77,8 @@ class Method:
 
     @property
     def uses_predictions(self) -> bool:
-        """False for NF and for IG with true gain, which ignore predictions."""
-        return not (self.planner == "nf" or self.gain == "true")
+        """Whether the planner reads predictions with these settings (its spec says)."""
+        return get_planner(self.planner).predicts({"gain": self.gain} if self.gain else None)
 
     @property
     def label(self) -> str:
@@ -82,7 +90,7 @@ class Method:
             parts.append(f"λ={self.lambda_m:g}")
         if not math.isnan(self.c_p):
             parts.append(f"c_p={self.c_p:g}")
-        name = self.planner.upper()
+        name = get_planner(self.planner).label
         return f"{name} ({', '.join(parts)})" if parts else name
 
     def mask(self, frame: pd.DataFrame) -> pd.Series:
@@ -94,7 +102,27 @@ class Method:
         return m
 
 
-NF = Method("nf")
+NF = Method(NF_NAME)
+"""Nearest frontier, the reference of every paired comparison."""
+
+
+def method_of(entry: PlannerEntry, c_p: float = math.inf) -> Method:
+    """Return the method a config's planner entry runs as (collapsed as its spec says).
+
+    >>> method_of(PlannerEntry("ig", {"lambda_m": 0.0})).label
+    'NF'
+    """
+    spec = get_planner(entry.name)
+    full = spec.plain_params(entry.params)
+    other = spec.collapse(full) if spec.collapse is not None else None
+    if other is not None and other != entry.name:
+        return method_of(PlannerEntry(other), c_p)
+    return Method(
+        spec.name,
+        str(full.get("gain", "")),
+        float(full.get("lambda_m", math.nan)),
+        c_p if spec.predicts(full) else math.nan,
+    )
 
 
 def _same(col: pd.Series, value: float) -> pd.Series:
@@ -148,6 +176,12 @@ class AnalysisConfig:
     bootstrap_seed : int
     maps : tuple of (str, str)
         The environments' names and map files (``maps``), for the report's Fig. 3 table.
+    fig4_planners : tuple of PlannerEntry or None
+        The planners of Fig. 4 (``fig4.planners``); None: the paper's three.
+    baselines_envs : tuple of str or None
+        Environments of the baselines table (``baselines.envs``); None: not in this run.
+    baselines_planners : tuple of PlannerEntry
+        Its planners (``baselines.planners``), at their defaults, ``c_p = inf``.
     source : str
         The file it was read from (for messages).
 
@@ -165,16 +199,29 @@ class AnalysisConfig:
     bootstrap_samples: int = 10000
     bootstrap_seed: int = 0
     maps: tuple[tuple[str, str], ...] = ()
+    fig4_planners: tuple[PlannerEntry, ...] | None = None
+    baselines_envs: tuple[str, ...] | None = None
+    baselines_planners: tuple[PlannerEntry, ...] = ()
     source: str = "<config>"
 
     def table1_methods(self) -> list[Method]:
         """NF, DA and IG (naive gain, ``lambda_default``) with unlimited predictions."""
-        return [NF, Method("da", c_p=math.inf), self.ig(math.inf)]
+        return [NF, Method(DA, c_p=math.inf), self.ig(math.inf)]
+
+    def fig4_methods(self) -> list[Method]:
+        """Return the methods of Fig. 4: ``fig4.planners`` if given, else those of Table I."""
+        if self.fig4_planners is None:
+            return self.table1_methods()
+        return list(dict.fromkeys(method_of(e) for e in self.fig4_planners))
+
+    def baselines_methods(self) -> list[Method]:
+        """Return the methods of the baselines table, in the config's order, each once."""
+        return list(dict.fromkeys(method_of(e) for e in self.baselines_planners))
 
     def ig(self, c_p: float, lambda_m: float | None = None, gain: str = "naive") -> Method:
         """IG with ``gain`` at ``lambda_m`` (default ``lambda_default``) and range ``c_p``."""
         lam = self.lambda_default if lambda_m is None else lambda_m
-        return Method("ig", gain, lam, math.nan if gain == "true" else c_p)
+        return method_of(PlannerEntry(IG, {"gain": gain, "lambda_m": lam}), c_p)
 
 
 def load_analysis_config(path: str | Path) -> AnalysisConfig:
@@ -202,6 +249,15 @@ def analysis_config(doc: dict[str, Any], source: str = "<config>") -> AnalysisCo
     """Build an :class:`AnalysisConfig` from a workflow config mapping (see the loader)."""
     r = _Reader(doc, source)
     stats = r.section("stats")
+    fig4, baselines = r.section("fig4"), r.section("baselines")
+    fig4_planners = None
+    if fig4 is not None and fig4.get("planners") is not None:
+        fig4_planners = tuple(planner_entries(fig4["planners"], f"{source}: fig4.planners"))
+    base_planners: tuple[PlannerEntry, ...] = ()
+    if baselines is not None:
+        base_planners = tuple(
+            planner_entries(baselines.get("planners"), f"{source}: baselines.planners")
+        )
     return AnalysisConfig(
         starts=r.integer(doc, "starts", minimum=1),
         lambda_default=r.number(doc, "lambda_default"),
@@ -215,6 +271,9 @@ def analysis_config(doc: dict[str, Any], source: str = "<config>") -> AnalysisCo
         bootstrap_samples=r.integer(stats, "stats.bootstrap_samples", 10000, minimum=1),
         bootstrap_seed=r.integer(stats, "stats.bootstrap_seed", 0, minimum=0),
         maps=r.maps(),
+        fig4_planners=fig4_planners,
+        baselines_envs=r.names(baselines, "baselines.envs"),
+        baselines_planners=base_planners,
         source=source,
     )
 
@@ -325,8 +384,8 @@ def fig1_points(cfg: AnalysisConfig) -> list[tuple[str, float, Method]]:
 def fig5_points(cfg: AnalysisConfig) -> list[tuple[str, float, Method]]:
     """Fig. 5's points: (planner, c_p, method) for DA and IG (naive, ``lambda_default``)."""
     return [
-        (planner, c_p, Method("da", c_p=c_p) if planner == "da" else cfg.ig(c_p))
-        for planner in ("da", "ig")
+        (planner, c_p, Method(DA, c_p=c_p) if planner == DA else cfg.ig(c_p))
+        for planner in (DA, IG)
         for c_p in cfg.fig5_c_p
     ]
 

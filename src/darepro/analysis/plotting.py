@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from matplotlib.figure import Figure
@@ -11,8 +12,50 @@ from darepro.world.mapfile import write_bytes_atomic
 
 DPI = 150
 """Resolution of the PNG files."""
-COLOURS = {"nf": "#4c72b0", "da": "#55a868", "ig": "#c44e52", "ig_true": "#8172b2"}
-"""One colour per method in every figure (IG with true gain: ``ig_true``)."""
+
+
+class _Colours(Mapping[str, str]):
+    """Planner colours, read from each planner's spec (``colour``, ``colours``).
+
+    ``COLOURS[name]`` is the planner's colour, ``COLOURS[f"{name}_{gain}"]`` that of its
+    variant with that gain estimator (IG with true gain: ``ig_true``), else its colour.
+    """
+
+    def __getitem__(self, key: str) -> str:
+        from darepro.sim.planners import get_planner, planner_names
+
+        names = planner_names()
+        if key in names:
+            return get_planner(key).colour
+        name, _, variant = key.rpartition("_")
+        if name in names:
+            spec = get_planner(name)
+            return spec.colours.get(variant, spec.colour)
+        return get_planner(key).colour  # a module:function reference, or unknown: raises
+
+    def __iter__(self) -> Iterator[str]:
+        from darepro.sim.planners import planner_names
+
+        return iter(planner_names())
+
+    def __len__(self) -> int:
+        from darepro.sim.planners import planner_names
+
+        return len(planner_names())
+
+
+COLOURS: Mapping[str, str] = _Colours()
+"""One colour per method in every figure, from the planners' specs (IG with true gain:
+``ig_true``)."""
+
+
+def marker(planner: str) -> str:
+    """Return the planner's marker in every figure (from its spec)."""
+    from darepro.sim.planners import get_planner
+
+    return get_planner(planner).marker
+
+
 PAPER_COLOUR = "#555555"
 """Grey, for the paper's numbers."""
 

@@ -16,11 +16,20 @@ from typing import Any
 
 import pandas as pd
 
-from darepro.analysis.experiments import AnalysisConfig
+from darepro.analysis.experiments import NF, AnalysisConfig
+from darepro.sim.planners import get_planner
 
 DASH = "—"
-PAPER_NAMES = {"nf": "Nearest Frontier", "da": "Dist. Adv.", "ig": "IG Max."}
-"""The method names of the paper's tables."""
+
+
+def paper_name(planner: str) -> str:
+    """Return the method's name as a paper's table writes it (its spec's ``title``)."""
+    return get_planner(planner).title
+
+
+def _labels(t: pd.DataFrame) -> list[str]:
+    """Return the table's methods (``label``), in row order, each once."""
+    return list(dict.fromkeys(t["label"])) if len(t) else []
 
 
 def num(x: Any, digits: int = 1) -> str:
@@ -130,8 +139,8 @@ def table1_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
         "n",
     ]
     rows = []
-    for planner in ("nf", "da", "ig"):
-        for _, r in t[t["method"] == planner].iterrows():
+    for label in _labels(t):
+        for _, r in t[t["label"] == label].iterrows():
             rows.append(
                 [
                     str(r["label"]),
@@ -181,9 +190,10 @@ def table1_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
         rules,
         "Method & " + " & ".join(["Ours", "Paper"] * k) + r" \\",
     ]
-    for planner in ("nf", "da", "ig"):
+    for label in _labels(t):
         lines.append(r"\midrule")
-        rows = t[t["method"] == planner].set_index("env")
+        rows = t[t["label"] == label].set_index("env")
+        planner = str(rows["method"].iloc[0])
         cells = [
             _tex_mark(
                 mean_std(rows.loc[e, "d_T_mean_m"], rows.loc[e, "d_T_std_m"]), rows.loc[e, "flag"]
@@ -192,8 +202,9 @@ def table1_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
             + mean_std(rows.loc[e, "paper_d_T_mean_m"], rows.loc[e, "paper_d_T_std_m"])
             for e in envs
         ]
-        lines.append(f"{PAPER_NAMES[planner]} & " + " & ".join(cells) + r" \\")
-        if planner != "nf":
+        name = paper_name(planner) if label == get_planner(planner).label else tex(label)
+        lines.append(f"{name} & " + " & ".join(cells) + r" \\")
+        if planner != NF.planner:
             cells = [
                 mean_std(rows.loc[e, "delta_nf_mean_m"], rows.loc[e, "delta_nf_std_m"])
                 + " & "
@@ -207,6 +218,30 @@ def table1_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
     lines += _tex_notes(_notes(t, ["label", "env"]))
     lines.append(r"\end{table}")
     return tex_dashes("\n".join(lines)) + "\n"
+
+
+def baselines_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
+    """Render the baselines table as Markdown: Table I's columns for every baseline."""
+    text = table1_markdown(t, cfg)
+    _, _, rest = text.partition("\n")
+    caption = (
+        "**Baselines.** Distance at completion d_T per method and environment, every "
+        "planner at its default parameters, predictions c_p = inf (TSP: the frontier tour "
+        "of Kulich et al. 2011; IG-sqrt: λ·sqrt(G) − d of Shrestha et al. 2019). "
+        f"{_stats_caption(cfg)} n: finished episodes / starts. The paper has numbers for "
+        "NF, DA and IG only (its Table I)."
+    )
+    return caption + "\n" + rest
+
+
+def baselines_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
+    """Render the baselines table in Table I's layout (booktabs)."""
+    text = table1_latex(t, cfg)
+    text = text.replace(r"\label{tab:darepro-results}", r"\label{tab:darepro-baselines}")
+    return text.replace(
+        r"ours beside the paper's (Table~I).",
+        r"every planner at its defaults, ours beside the paper's where it has them (Table~I).",
+    )
 
 
 def table2_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
@@ -275,10 +310,10 @@ def table2_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
         r"\cmidrule(lr){4-5}\cmidrule(lr){6-7}",
         r"Method & Environment & Prediction & Ours & Paper & Ours & Paper \\",
     ]
-    for planner in ("nf", "da", "ig"):
+    for label in _labels(t):
         lines.append(r"\midrule")
-        for i, (_, r) in enumerate(t[t["method"] == planner].iterrows()):
-            name = PAPER_NAMES[planner] if i == 0 else ""
+        for i, (_, r) in enumerate(t[t["label"] == label].iterrows()):
+            name = paper_name(str(r["method"])) if i == 0 else ""
             cells = [
                 name,
                 str(r["environment"]).capitalize(),

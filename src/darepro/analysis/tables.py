@@ -84,7 +84,13 @@ def _delta(c: Paired | None) -> dict[str, Any]:
     }
 
 
-def table1(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.DataFrame:
+def table1(
+    frame: pd.DataFrame,
+    cfg: AnalysisConfig,
+    paper: PaperValues,
+    envs: tuple[str, ...] | None = None,
+    methods: list[Method] | None = None,
+) -> pd.DataFrame:
     """Table I: d_T per method and environment, and the per-start difference to NF.
 
     Rows are (env, method) in the config's order of environments and NF, DA, IG; columns
@@ -94,6 +100,8 @@ def table1(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.D
     ``paper_delta_nf_*``, the bootstrap interval and Wilcoxon p of that difference,
     ``flag`` and ``note``.
 
+    ``envs`` and ``methods`` replace the config's Table I ones (the baselines table).
+
     Raises
     ------
     ConfigError
@@ -101,10 +109,10 @@ def table1(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.D
 
     """
     out = []
-    for env in required(cfg.table1_envs, cfg, "table1"):
+    for env in envs if envs is not None else required(cfg.table1_envs, cfg, "table1"):
         nf = summarise(select(frame, env, "same", NF), cfg.starts)
-        paper_nf, _ = _paper(paper.table1("nf", env))
-        for m in cfg.table1_methods():
+        paper_nf, _ = _paper(paper.table1(NF.planner, env))
+        for m in methods if methods is not None else cfg.table1_methods():
             s = summarise(select(frame, env, "same", m), cfg.starts)
             pm, ps = _paper(paper.table1(m.planner, env))
             c = None if m == NF else paired(frame, cfg, m, env, "same")
@@ -129,6 +137,22 @@ def table1(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.D
     return pd.DataFrame(out)
 
 
+def baselines(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.DataFrame:
+    """Compute the baselines table: every ``baselines.planners`` method in every ``baselines.envs``.
+
+    The columns and statistics are Table I's (paired with NF per start location); the
+    paper's numbers appear where it has them (NF, DA, IG at the Table I settings).
+
+    Raises
+    ------
+    ConfigError
+        When the config has no ``baselines`` section.
+
+    """
+    envs = required(cfg.baselines_envs, cfg, "baselines")
+    return table1(frame, cfg, paper, envs, cfg.baselines_methods())
+
+
 def table2(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.DataFrame:
     """Table II: d_T per method and (environment, prediction) with clutter.
 
@@ -149,7 +173,7 @@ def table2(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> pd.D
         (e, p): summarise(select(frame, truth, tag, NF), cfg.starts)
         for e, p, truth, tag in conditions
     }
-    paper_nf = {(e, p): _paper(paper.table2("nf", e, p))[0] for e, p, _, _ in conditions}
+    paper_nf = {(e, p): _paper(paper.table2(NF.planner, e, p))[0] for e, p, _, _ in conditions}
     clean = ("clean", "clean")
     out = []
     for m in cfg.table1_methods():

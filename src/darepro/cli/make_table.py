@@ -6,14 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-TABLES = ("table1", "table2", "comparisons")
+TABLES = ("table1", "table2", "comparisons", "baselines")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``make-table`` subcommand."""
     p = sub.add_parser(
         "make-table",
-        help="write Table I, Table II or the paired comparisons (CSV, Markdown, LaTeX)",
+        help="write Table I, Table II, the paired comparisons or the baselines table "
+        "(CSV, Markdown, LaTeX)",
         description="Compute a table from an episode table (darepro aggregate) and the "
         "workflow config, beside the paper's numbers, and write PREFIX.csv, PREFIX.md and "
         "PREFIX.tex.",
@@ -33,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
     from darepro.analysis.experiments import in_config, load_analysis_config
     from darepro.analysis.paper import load_paper_values
     from darepro.analysis.table_text import (
+        baselines_latex,
+        baselines_markdown,
         comparisons_latex,
         comparisons_markdown,
         frame_csv,
@@ -41,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
         table2_latex,
         table2_markdown,
     )
-    from darepro.analysis.tables import comparisons, table1, table2
+    from darepro.analysis.tables import baselines, comparisons, table1, table2
     from darepro.world.mapfile import write_text_atomic
 
     cfg = load_analysis_config(args.config)
@@ -52,13 +55,13 @@ def run(args: argparse.Namespace) -> int:
         found = len(t)
         md, tex = comparisons_markdown(t, cfg), comparisons_latex(t, cfg)
     else:
-        t = table1(frame, cfg, paper) if args.table == "table1" else table2(frame, cfg, paper)
+        compute, render = {
+            "table1": (table1, (table1_markdown, table1_latex)),
+            "table2": (table2, (table2_markdown, table2_latex)),
+            "baselines": (baselines, (baselines_markdown, baselines_latex)),
+        }[args.table]
+        t = compute(frame, cfg, paper)
         found = int(t["found"].sum())
-        render = (
-            (table1_markdown, table1_latex)
-            if args.table == "table1"
-            else (table2_markdown, table2_latex)
-        )
         md, tex = render[0](t, cfg), render[1](t, cfg)
         for r in t[t["flag"] != ""].itertuples():
             print(f"darepro: warning: {args.table} {r.label}: {r.flag}", file=sys.stderr)
