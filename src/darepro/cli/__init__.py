@@ -15,6 +15,7 @@ from darepro import __version__
 from darepro.cli import (
     aggregate,
     check,
+    check_planner,
     episode,
     fig_maps,
     make_clutter,
@@ -45,6 +46,7 @@ COMMANDS = [
     make_figure,
     report,
     check,
+    check_planner,
 ]
 
 
