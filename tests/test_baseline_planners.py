@@ -1,5 +1,6 @@
 """TSP and IG-sqrt on hand-made states where the right choice is known."""
 
+import itertools
 import math
 
 import numpy as np
@@ -67,7 +68,7 @@ def test_solvers_agree_with_the_exact_tour_on_a_line(solver):
     heuristic = open_tour(d, solver, exact_up_to=0)
 
     def cost(o):
-        return d[0, o[0]] + sum(d[a, b] for a, b in zip(o, o[1:], strict=False))
+        return d[0, o[0]] + sum(d[a, b] for a, b in itertools.pairwise(o))
 
     assert sorted(exact) == sorted(heuristic) == list(range(1, len(pos)))
     # On a line the best open tour goes to the nearer end's side last: 3 right first here.
@@ -77,7 +78,7 @@ def test_solvers_agree_with_the_exact_tour_on_a_line(solver):
 
 
 def test_igsqrt_is_lambda_sqrt_gain_minus_distance():
-    w, ctx, rx = _three_rooms("igsqrt", {"lambda_m": 2.0})
+    _, ctx, _ = _three_rooms("igsqrt", {"lambda_m": 2.0})
     d = get_planner("igsqrt").bind(ctx.config.planner.params)(ctx)
     s = ctx.frame.cell_size
     score = 2.0 * math.sqrt(d.info["gain_cells"] * s * s) - d.info["d_m"]

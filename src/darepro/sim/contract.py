@@ -70,7 +70,7 @@ def _spec_of(planner: str | PlannerSpec | Callable[..., Any]) -> PlannerSpec:
         return get_planner(planner)
     spec = getattr(planner, "__darepro_planner__", None)
     if spec is not None:
-        return spec  # type: ignore[no-any-return]
+        return spec
     if not callable(planner):
         raise TypeError(f"check_planner: expected a planner name or function, got {planner!r}")
     name = getattr(planner, "__name__", "planner")
@@ -212,10 +212,7 @@ def run_episode(
     from darepro.world import load_world
     from darepro.world.starts import start_cells
 
-    if isinstance(config, EpisodeConfig):
-        cfg = config
-    else:
-        cfg = load_episode_config(config)
+    cfg = config if isinstance(config, EpisodeConfig) else load_episode_config(config)
     name = planner if isinstance(planner, str) else _spec_of(planner).name
     params = cfg.planner.params if cfg.planner.name == name else None
     cfg = dataclasses.replace(cfg, seed=seed, planner=PlannerConfig(name, params))
