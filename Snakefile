@@ -33,6 +33,7 @@ configfile: str(Path(workflow.basedir) / "workflow" / "config.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/maps.smk"
 include: "workflow/rules/episodes.smk"
+include: "workflow/rules/baselines.smk"
 include: "workflow/rules/analysis.smk"
 
 

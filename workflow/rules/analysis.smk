@@ -185,6 +185,7 @@ ARTIFACTS = [
     *[f"{RESULTS}/figures/{name}.png" for name in FIGURES.values()],
     f"{RESULTS}/figures/fig2_da_snapshot.png",
     f"{RESULTS}/figures/fig3_maps.png",
+    *BASELINE_ARTIFACTS,
 ]
 
 

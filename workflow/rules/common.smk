@@ -1,6 +1,7 @@
 """Shared definitions: the validated config, the darepro command, episode lists."""
 
 import json
+import re
 import shlex
 import sys
 from pathlib import Path
@@ -8,6 +9,8 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from darepro.experiments import CLUTTERED, EXPERIMENTS, all_episodes, episodes_for, parse_key
+from darepro.experiments import PREDICTIONS
+from darepro.sim.planners import planner_names
 
 validate(config, "../schemas/config.schema.yaml")
 
@@ -16,10 +19,15 @@ RESULTS = config["results"]
 DAREPRO = f"{shlex.quote(sys.executable)} -m darepro.cli"
 
 
+# Planner names come from the registry (built-ins, entry points) and from the config's
+# planner lists (module:function references); nothing here knows a planner.
+PLANNERS = sorted(set(planner_names()) | {k.planner for k in all_episodes(config)})
+
+
 wildcard_constraints:
     truth=r"[a-z0-9_]+",
-    prediction=r"same|clean|cluttered",
-    planner=r"nf|da|ig",
+    prediction="|".join(PREDICTIONS),
+    planner="|".join(re.escape(p) for p in sorted(PLANNERS, key=len, reverse=True)),
     variant=r"[a-z0-9_.+-]+",
     start=r"\d+",
     env=r"[a-z0-9]+",

@@ -50,7 +50,19 @@ properties:
     additionalProperties: false
     properties:
       env: {type: string}
+      planners: {$ref: "#/$defs/planners"}
     required: [env]
+  baselines:
+    type: object
+    additionalProperties: false
+    description: the baselines table (Table I's statistics); every planner at its defaults
+    properties:
+      envs:
+        type: array
+        items: {type: string}
+        minItems: 1
+      planners: {$ref: "#/$defs/planners"}
+    required: [envs, planners]
   fig1:
     type: object
     additionalProperties: false
@@ -96,4 +108,18 @@ properties:
       bootstrap_samples: {type: integer, minimum: 100}
       bootstrap_seed: {type: integer, minimum: 0}
     required: [bootstrap_samples, bootstrap_seed]
+$defs:
+  planners:
+    type: array
+    minItems: 1
+    description: planner names, entry points, module:function references, or {name, params}
+    items:
+      anyOf:
+        - {type: string}
+        - type: object
+          additionalProperties: false
+          properties:
+            name: {type: string}
+            params: {type: object}
+          required: [name]
 required: [maps, starts, episodes_per_job, seed, lambda_default, record, table1, fig4, fig1, fig5, table2, fig2, stats]

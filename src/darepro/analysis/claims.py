@@ -299,3 +299,67 @@ def claims_text(results: list[tuple[Claim, Outcome]]) -> str:
 def load_run(results_dir: str | Path, cfg: AnalysisConfig, paper: PaperValues) -> Run:
     """Return the run in ``results_dir``: its ``summary/episodes.csv`` under ``cfg``."""
     return Run(in_config(run_episodes(results_dir), cfg), cfg, paper)
+
+
+# --------------------------------------------------------------------------------------
+# Open questions: comparisons the paper never claims, reported and never asserted.
+
+
+@dataclass(frozen=True)
+class OpenQuestion:
+    """A question a run answers without a claim of the paper behind it (never a failure)."""
+
+    name: str
+    question: str
+    check: Check
+
+
+OPEN_QUESTIONS: dict[str, OpenQuestion] = {}
+"""Every registered open question, by name."""
+
+
+def _da_vs_tsp(run: Run) -> Outcome:
+    from darepro.analysis.experiments import method_of
+    from darepro.experiments import DA
+
+    envs = run.cfg.baselines_envs
+    tsp = [e for e in run.cfg.baselines_planners if e.name == "tsp"]
+    if envs is None or not tsp:
+        return skip(f"{NOT_IN_RUN} (no baselines with tsp in the config)")
+    da, other = Method(DA, c_p=math.inf), method_of(tsp[0])
+    parts, answers = [], []
+    for env in envs:
+        c = paired(run.frame, run.cfg, da, env, "same", other)
+        if c is None or c.n == 0:
+            parts.append(f"{env}: no paired episodes")
+            continue
+        answers.append(c.mean < 0)
+        parts.append(f"{env}: DA − TSP = {c.mean:+.1f} m (n = {c.n}, p = {c.p:.3g})")
+    if not answers:
+        return skip(f"{NOT_IN_RUN} ({'; '.join(parts)})")
+    status: Status = "pass" if all(answers) else "fail"
+    return Outcome(status, "; ".join(parts))
+
+
+OPEN_QUESTIONS["da_shorter_than_tsp"] = OpenQuestion(
+    "da_shorter_than_tsp",
+    "Is DA's d_T below the TSP planner's in every baselines environment (mean paired Δ < 0)?",
+    _da_vs_tsp,
+)
+
+
+def open_questions_markdown(run: Run) -> list[str]:
+    """Return the report section of the open questions: yes / no / not in this run."""
+    answer = {"pass": "yes", "fail": "no", "skip": "not in this run"}
+    rows = []
+    for q in OPEN_QUESTIONS.values():
+        o = q.check(run)
+        rows.append([f"`{q.name}`", q.question, answer[o.status], o.detail])
+    return [
+        "## Open questions (not claimed by the paper)",
+        "",
+        "Reported, never asserted: the paper makes no claim about these.",
+        "",
+        markdown(["Question", "Asked", "Answer", "Numbers"], rows, text=4),
+        "",
+    ]

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from darepro.analysis.claims import Run, check_claims, claims_markdown
+from darepro.analysis.claims import Run, check_claims, claims_markdown, open_questions_markdown
 from darepro.analysis.curves import distance_grid, method_curves, peak_mean_frontier
 from darepro.analysis.episodes import FINISHED, ResultFileError, unfinished
 from darepro.analysis.paper import PaperValues
@@ -41,6 +41,7 @@ TABLES = {
     "table1": "Table I: distance at completion",
     "table2": "Table II: clutter",
     "comparisons": "Paired comparisons with NF (beyond the paper)",
+    "baselines": "Baselines: TSP and IG-sqrt beside NF, DA, IG (beyond the paper)",
 }
 
 
@@ -87,6 +88,7 @@ def build_report(results: str | Path, run: Run, all_episodes: pd.DataFrame, out:
     parts += _figure(root, base, 4) + _fig4_peaks(run)
     parts += _figure(root, base, 5) + _fig5_points(run)
     parts += _table_section(root, base, "comparisons", paper)
+    parts += _table_section(root, base, "baselines", paper) + open_questions_markdown(run)
     parts += ["## Episodes that did not finish", "", _unfinished(all_episodes)]
     return "\n".join(parts).rstrip() + "\n"
 

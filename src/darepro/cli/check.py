@@ -62,6 +62,12 @@ def run(args: argparse.Namespace) -> int:
     text = claims_text(results)
     print(text, end="")
     head = f"# Claim check\n\nRun `{args.results}`, config `{config}`.\n\n"
-    write_text_atomic(args.results / "check.md", head + claims_markdown(results, paper))
+    from darepro.analysis.claims import open_questions_markdown
+
+    run_ = load_run(args.results, load_analysis_config(config), paper)
+    questions = "\n".join(open_questions_markdown(run_))
+    print(questions, end="")
+    body = head + claims_markdown(results, paper) + "\n" + questions
+    write_text_atomic(args.results / "check.md", body)
     failed = any(o.status == "fail" for _, o in results)
     return 1 if failed and not args.exit_zero else 0
