@@ -5,7 +5,6 @@ results: .test-run/results
 starts: 2
 table1: {envs: [maze]}
 fig4: {env: maze}
-baselines: {envs: [maze], planners: [nf, da, ig, tsp, igsqrt]}
 fig1: {env: maze, lambdas: [-2.0, 0.0, 2.0]}
 fig5: {env: maze, c_p: [0, 5, inf]}
 table2: {env: maze, clutter_seed: 0}
