@@ -49,7 +49,9 @@ def test_the_entry_point_planner_runs_from_the_cli_and_checks(tmp_path):
     cli = [sys.executable, "-m", "darepro.cli"]
     listed = subprocess.run([*cli, "planners"], env=env, capture_output=True, text=True)
     assert "farthest" in listed.stdout
-    ok = subprocess.run([*cli, "check-planner", "farthest"], env=env, capture_output=True, text=True)
+    ok = subprocess.run(
+        [*cli, "check-planner", "farthest"], env=env, capture_output=True, text=True
+    )
     assert ok.returncode == 0, ok.stderr
     out = tmp_path / "ep"
     run = subprocess.run(
@@ -89,7 +91,7 @@ def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
     )
     targets = [f"{results}/tables/baselines.md", f"{results}/figures/fig4_coverage.png"]
     run = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--cores", "2", "--configfile", str(cfg), *targets],
+        [sys.executable, "-m", "snakemake", *targets, "--cores", "2", "--configfile", str(cfg)],
         env=env,
         capture_output=True,
         text=True,

@@ -99,15 +99,30 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     Termination
         Returns None when no frontier is reachable through known free cells.
     """
-    robot_res = ctx.search_from_robot()
-    found = robot_res.targets_found
+    h, w = ctx.frame.shape
+    frontier = ctx.robot_map.frontier
+    rows, cols = np.nonzero(frontier)
+    if len(rows) == 0:
+        return None
+    r0, c0 = int(rows.min()), int(cols.min())
+    box = frontier[r0 : int(rows.max()) + 1, c0 : int(cols.max()) + 1]
+    seg_box, n_segments = ndimage.label(box, structure=np.ones((3, 3), dtype=np.int64))
+    segments = np.zeros((h, w), dtype=np.int64)
+    segments[r0 : r0 + box.shape[0], c0 : c0 + box.shape[1]] = seg_box
+    need = min(params.max_clusters, n_segments)
+    # Search only as far as the nearest `need` segments: settle frontier cells in growing
+    # batches until that many segments are seen (or nothing more is reachable). The
+    # truncated search settles the same cells in the same order as a full one.
+    stop = 32 * need
+    while True:
+        robot_res = ctx.search_from_robot(stop_after=stop)
+        found = robot_res.targets_found
+        lab = segments.ravel()[found]
+        if len(np.unique(lab)) >= need or len(found) < stop:
+            break
+        stop *= 4
     if len(found) == 0:
         return None
-    h, w = ctx.frame.shape
-    mask = np.zeros(h * w, dtype=np.bool_)
-    mask[found] = True
-    labels, _ = ndimage.label(mask.reshape(h, w), structure=np.ones((3, 3), dtype=np.int64))
-    lab = labels.ravel()[found]
     _, first = np.unique(lab, return_index=True)
     reps = found[np.sort(first)][: params.max_clusters]  # settle order: nearest first
     k = len(reps)
