@@ -37,6 +37,7 @@ from darepro.analysis.series import c_p_series, lambda_series, nf_reference
 from darepro.analysis.stats import summarise
 from darepro.analysis.table_text import markdown
 from darepro.analysis.tables import paired
+from darepro.experiments import DA, NF
 
 Status = Literal["pass", "fail", "skip"]
 NOT_IN_RUN = "not in this run"
@@ -120,7 +121,7 @@ def _vs_nf(run: Run, method: Method, sign: float) -> Outcome:
 )
 def da_shorter_than_nf(run: Run) -> Outcome:
     """Check that distance advantage is shorter than nearest frontier everywhere."""
-    return _vs_nf(run, Method("da", c_p=math.inf), -1.0)
+    return _vs_nf(run, Method(DA, c_p=math.inf), -1.0)
 
 
 @claim(
@@ -194,7 +195,7 @@ def da_improves_with_c_p(run: Run) -> Outcome:
     if run.cfg.fig5_env is None:
         return skip(f"{NOT_IN_RUN} (no fig5 in the config)")
     series = c_p_series(run.frame, run.cfg, run.paper)
-    da = series[(series["planner"] == "da") & (series["n"] > 0)].sort_values("c_p")
+    da = series[(series["planner"] == DA) & (series["n"] > 0)].sort_values("c_p")
     nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
     if da.empty or da["c_p"].iloc[0] != 0 or len(da) < 2 or nf.n == 0:
         return skip(f"{NOT_IN_RUN} (needs DA at c_p = 0 and a larger c_p, and NF)")
@@ -254,10 +255,10 @@ def nf_frontier_exceeds_da(run: Run) -> Outcome:
         return skip(f"result files not available ({exc})")
     grid = distance_grid([c for _, curves, _ in runs for c in curves])
     peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
-    if "nf" not in peaks or "da" not in peaks:
+    if NF not in peaks or DA not in peaks:
         return skip(f"{NOT_IN_RUN} (no finished NF and DA episodes in {run.cfg.fig4_env})")
     detail = ", ".join(f"{p.upper()} {v:.0f} cells" for p, v in peaks.items())
-    return verdict(peaks["nf"] > peaks["da"], f"peak of the mean curve: {detail}")
+    return verdict(peaks[NF] > peaks[DA], f"peak of the mean curve: {detail}")
 
 
 def check_claims(run: Run, names: list[str] | None = None) -> list[tuple[Claim, Outcome]]:

@@ -22,6 +22,7 @@ from darepro.analysis.experiments import (
 )
 from darepro.analysis.paper import PaperValues
 from darepro.analysis.stats import Summary, summarise
+from darepro.experiments import DA
 
 
 def _summary(s: Summary) -> dict[str, object]:
@@ -78,7 +79,7 @@ def c_p_series(frame: pd.DataFrame, cfg: AnalysisConfig, paper: PaperValues) -> 
     rows = []
     for planner, c_p, m in fig5_points(cfg):
         s = summarise(select(frame, env, "same", m), cfg.starts)
-        quoted = paper.fig5_da(c_p) if planner == "da" else None
+        quoted = paper.fig5_da(c_p) if planner == DA else None
         paper_mean = quoted.mean if quoted is not None else math.nan
         rows.append(
             {
