@@ -4,10 +4,12 @@
 shortest tour through all frontier clusters that starts at the robot.
 
 Clusters
-    The reachable frontier cells split into 8-connected segments; a segment is represented
-    by its cell nearest to the robot (the first the robot's search settles). Only the
-    ``max_clusters`` nearest segments enter the tour (the others are far and do not change
-    the first leg in practice; the cap keeps a plan's cost bounded).
+    The frontier cells of the local window (``prediction.window_m``, the window DA and IG
+    score, grown by ``path.local_margin_m``) split into 8-connected segments; a segment is
+    represented by its cell nearest to the robot (the first the robot's search, kept inside
+    the window, settles). Only the ``max_clusters`` nearest segments enter the tour (the
+    cap keeps a plan's cost bounded). With no frontier reachable inside the window, the
+    nearest frontier anywhere is the goal (``fallback``), as for DA and IG.
 Distances
     From the robot: the shortest 8-connected path length through known free cells
     (:mod:`darepro.sim.paths`), the length the robot will drive. Between two
@@ -39,6 +41,7 @@ from scipy import ndimage
 from darepro.config import spec
 from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
+from darepro.sim.predictions import local_window, window_half_cells
 
 EXACT_UP_TO = 12
 """Up to this many clusters the open tour is exact (Held-Karp, ``2^n n^2`` steps)."""
@@ -101,28 +104,36 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     """
     h, w = ctx.frame.shape
     frontier = ctx.robot_map.frontier
-    rows, cols = np.nonzero(frontier)
-    if len(rows) == 0:
-        return None
-    r0, c0 = int(rows.min()), int(cols.min())
-    box = frontier[r0 : int(rows.max()) + 1, c0 : int(cols.max()) + 1]
+    cell = ctx.frame.cell_size
+    half = window_half_cells(ctx.config.prediction.window_m, cell)
+    margin = int(math.ceil(ctx.config.path.local_margin_m / cell))
+    win = local_window(ctx.robot, (h, w), half + margin)
+    box = frontier[win.slices()]
     seg_box, n_segments = ndimage.label(box, structure=np.ones((3, 3), dtype=np.int64))
     segments = np.zeros((h, w), dtype=np.int64)
-    segments[r0 : r0 + box.shape[0], c0 : c0 + box.shape[1]] = seg_box
+    segments[win.slices()] = seg_box
     need = min(params.max_clusters, n_segments)
-    # Search only as far as the nearest `need` segments: settle frontier cells in growing
-    # batches until that many segments are seen (or nothing more is reachable). The
-    # truncated search settles the same cells in the same order as a full one.
-    stop = 32 * need
-    while True:
-        robot_res = ctx.search_from_robot(stop_after=stop)
-        found = robot_res.targets_found
-        lab = segments.ravel()[found]
-        if len(np.unique(lab)) >= need or len(found) < stop:
-            break
-        stop *= 4
+    found = np.zeros(0, dtype=np.int64)
+    if need:
+        # Search only as far as the nearest `need` segments of the window: settle frontier
+        # cells in growing batches until that many segments are seen (or nothing more is
+        # reachable); the truncated search settles what a full one would, in its order.
+        stop = 32 * need
+        while True:
+            robot_res = ctx.search_from_robot(stop_after=stop, region=win.bounds)
+            found = robot_res.targets_found
+            lab = segments.ravel()[found]
+            if len(np.unique(lab)) >= need or len(found) < stop:
+                break
+            stop *= 4
     if len(found) == 0:
-        return None
+        # No frontier reachable inside the window: the nearest one anywhere (fallback).
+        res = ctx.search_from_robot(stop_after=1)
+        if len(res.targets_found) == 0:
+            return None
+        goal = int(res.targets_found[0])
+        d_m = float(res.length(goal)) * cell
+        return ctx.decision_to(res, goal, score=-d_m, fallback=True, info={"d_m": d_m})
     _, first = np.unique(lab, return_index=True)
     reps = found[np.sort(first)][: params.max_clusters]  # settle order: nearest first
     k = len(reps)
