@@ -137,7 +137,7 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     _, first = np.unique(lab, return_index=True)
     reps = found[np.sort(first)][: params.max_clusters]  # settle order: nearest first
     k = len(reps)
-    s = ctx.frame.cell_size
+    s = cell
     d = np.zeros((k + 1, k + 1), dtype=np.float64)
     d[0, 1:] = d[1:, 0] = robot_res.length(reps)
     if k > 1 and params.between == "path":
@@ -146,8 +146,8 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
         rep_mask.ravel()[reps] = True
         m = ctx.robot_map
         for i, rep in enumerate(reps):
-            cell = (int(rep // w), int(rep % w))
-            r = ctx.search.search(cell, m.free, m.penalty, rep_mask, stop_after=k)
+            at = (int(rep // w), int(rep % w))
+            r = ctx.search.search(at, m.free, m.penalty, rep_mask, stop_after=k)
             d[i + 1, 1:] = r.length(reps)
         d = np.minimum(d, d.T)  # equal up to rounding; exactly symmetric for the solvers
     elif k > 1:
