@@ -47,10 +47,11 @@ def _door_of(w, cell, robot_x):
     return min(DOORS_M, key=lambda k: abs(robot_x + DOORS_M[k] - x))
 
 
-def test_tsp_sweeps_the_rooms_in_order_where_nf_zig_zags():
+@pytest.mark.parametrize("between", ["octile", "path"])
+def test_tsp_sweeps_the_rooms_in_order_where_nf_zig_zags(between):
     # Doors at -6, -2, +3 m. NF takes B (2 m), then A, then crosses back to C: 2 + 4 + 9 =
     # 15 m. The shortest open tour is C, B, A: 3 + 5 + 4 = 12 m.
-    w, ctx, rx = _three_rooms("tsp")
+    w, ctx, rx = _three_rooms("tsp", {"between": between})
     d = get_planner("tsp").bind(ctx.config.planner.params)(ctx)
     assert _door_of(w, d.goal, rx) == "C"
     order = [_door_of(w, c, rx) for c in d.candidates[np.argsort(-d.candidate_scores)]]
