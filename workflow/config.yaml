@@ -26,6 +26,7 @@ table1:                     # Table I and Fig. 4: {NF, DA, IG} x envs, c_p = inf
 fig4:
   env: office
 
+
 fig1:                       # d_T against lambda, IG naive (c_p = 0) and true gain
   env: office
   lambdas: [-4.0, -2.0, -1.0, 0.0, 1.0, 2.0, 4.0, 8.0]   # 0 is nearest frontier

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shlex
 import sys
 from pathlib import Path
@@ -9,6 +10,8 @@ from pathlib import Path
 from snakemake.utils import validate
 
 from darepro.experiments import CLUTTERED, EXPERIMENTS, all_episodes, episodes_for, parse_key
+from darepro.experiments import PREDICTIONS
+from darepro.sim.planners import planner_names
 
 validate(config, "../schemas/config.schema.yaml")
 
@@ -18,10 +21,15 @@ RESULTS = config["results"]
 DAREPRO = f"{shlex.quote(os.path.relpath(sys.executable))} -m darepro.cli"
 
 
+# Planner names come from the registry (built-ins, entry points) and from the config's
+# planner lists (module:function references); nothing here knows a planner.
+PLANNERS = sorted(set(planner_names()) | {k.planner for k in all_episodes(config)})
+
+
 wildcard_constraints:
     truth=r"[a-z0-9_]+",
-    prediction=r"same|clean|cluttered",
-    planner=r"nf|da|ig",
+    prediction="|".join(PREDICTIONS),
+    planner="|".join(re.escape(p) for p in sorted(PLANNERS, key=len, reverse=True)),
     variant=r"[a-z0-9_.+-]+",
     start=r"\d+",
     env=r"[a-z0-9]+",

@@ -43,6 +43,8 @@ from darepro.analysis.series import c_p_series, lambda_series, nf_reference
 from darepro.analysis.stats import summarise
 from darepro.analysis.table_text import markdown
 from darepro.analysis.tables import paired
+from darepro.experiments import DA
+from darepro.experiments import NF as NF_NAME
 
 Status = Literal["pass", "fail", "differs", "skip"]
 NOT_IN_RUN = "not in this run"
@@ -163,7 +165,7 @@ def _vs_nf(run: Run, method: Method, sign: float) -> Outcome:
 )
 def da_shorter_than_nf(run: Run) -> Outcome:
     """Check that distance advantage is shorter than nearest frontier everywhere."""
-    return _vs_nf(run, Method("da", c_p=math.inf), -1.0)
+    return _vs_nf(run, Method(DA, c_p=math.inf), -1.0)
 
 
 @claim(
@@ -238,7 +240,7 @@ def da_improves_with_c_p(run: Run) -> Outcome:
     if run.cfg.fig5_env is None:
         return skip(f"{NOT_IN_RUN} (no fig5 in the config)")
     series = c_p_series(run.frame, run.cfg, run.paper)
-    da = series[(series["planner"] == "da") & (series["n"] > 0)].sort_values("c_p")
+    da = series[(series["planner"] == DA) & (series["n"] > 0)].sort_values("c_p")
     nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
     if da.empty or da["c_p"].iloc[0] != 0 or len(da) < 2 or nf.n == 0:
         return skip(f"{NOT_IN_RUN} (needs DA at c_p = 0 and a larger c_p, and NF)")
@@ -299,10 +301,10 @@ def nf_frontier_exceeds_da(run: Run) -> Outcome:
         return skip(f"result files not available ({exc})")
     grid = distance_grid([c for _, curves, _ in runs for c in curves])
     peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
-    if "nf" not in peaks or "da" not in peaks:
+    if NF_NAME not in peaks or DA not in peaks:
         return skip(f"{NOT_IN_RUN} (no finished NF and DA episodes in {run.cfg.fig4_env})")
     detail = ", ".join(f"{p.upper()} {v:.0f} cells" for p, v in peaks.items())
-    return verdict(peaks["nf"] > peaks["da"], f"peak of the mean curve: {detail}")
+    return verdict(peaks[NF_NAME] > peaks[DA], f"peak of the mean curve: {detail}")
 
 
 def _table1_ratio(run: Run, method: Method, env: str) -> float:
@@ -446,3 +448,67 @@ def load_run(results_dir: str | Path, cfg: AnalysisConfig, paper: PaperValues) -
     table = episode_table(results_dir)
     frame = read_episodes(table) if table.parent.name == "tables" else run_episodes(results_dir)
     return Run(in_config(frame, cfg), cfg, paper)
+
+
+# --------------------------------------------------------------------------------------
+# Open questions: comparisons the paper never claims, reported and never asserted.
+
+
+@dataclass(frozen=True)
+class OpenQuestion:
+    """A question a run answers without a claim of the paper behind it (never a failure)."""
+
+    name: str
+    question: str
+    check: Check
+
+
+OPEN_QUESTIONS: dict[str, OpenQuestion] = {}
+"""Every registered open question, by name."""
+
+
+def _da_vs_tsp(run: Run) -> Outcome:
+    from darepro.analysis.experiments import method_of
+    from darepro.experiments import DA
+
+    envs = run.cfg.baselines_envs
+    tsp = [e for e in run.cfg.baselines_planners if e.name == "tsp"]
+    if envs is None or not tsp:
+        return skip(f"{NOT_IN_RUN} (no baselines with tsp in the config)")
+    da, other = Method(DA, c_p=math.inf), method_of(tsp[0])
+    parts, answers = [], []
+    for env in envs:
+        c = paired(run.frame, run.cfg, da, env, "same", other)
+        if c is None or c.n == 0:
+            parts.append(f"{env}: no paired episodes")
+            continue
+        answers.append(c.mean < 0)
+        parts.append(f"{env}: DA − TSP = {c.mean:+.1f} m (n = {c.n}, p = {c.p:.3g})")
+    if not answers:
+        return skip(f"{NOT_IN_RUN} ({'; '.join(parts)})")
+    status: Status = "pass" if all(answers) else "fail"
+    return Outcome(status, "; ".join(parts))
+
+
+OPEN_QUESTIONS["da_shorter_than_tsp"] = OpenQuestion(
+    "da_shorter_than_tsp",
+    "Is DA's d_T below the TSP planner's in every baselines environment (mean paired Δ < 0)?",
+    _da_vs_tsp,
+)
+
+
+def open_questions_markdown(run: Run) -> list[str]:
+    """Return the report section of the open questions: yes / no / not in this run."""
+    answer = {"pass": "yes", "fail": "no", "skip": "not in this run"}
+    rows = []
+    for q in OPEN_QUESTIONS.values():
+        o = q.check(run)
+        rows.append([f"`{q.name}`", q.question, answer[o.status], o.detail])
+    return [
+        "## Open questions (not claimed by the paper)",
+        "",
+        "Reported, never asserted: the paper makes no claim about these.",
+        "",
+        markdown(["Question", "Asked", "Answer", "Numbers"], rows, text=4),
+        "",
+    ]

@@ -93,6 +93,12 @@ COMMANDS: list[tuple[str, str, str]] = [
         "darepro.cli.ablation",
         "tabulate the protocol ablation (paper vs public-code protocol, switch by switch)",
     ),
+    (
+        "check-planner",
+        "darepro.cli.check_planner",
+        "run the planner contract checks (reachable frontier goals, valid paths, "
+        "determinism) on a planner",
+    ),
 ]
 """Every subcommand: ``(name, module, help)``, in the order ``darepro --help`` lists them.
 

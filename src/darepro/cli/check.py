@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
         own = args.results / "summary" / "config.yaml"
         config = own if own.is_file() else DEFAULT_CONFIG
     paper = load_paper_values()
-    results = check_claims(load_run(args.results, load_analysis_config(config), paper), args.claim)
+    run_ = load_run(args.results, load_analysis_config(config), paper)
+    results = check_claims(run_, args.claim)
     text = claims_text(results)
     print(text, end="")
     table = episode_table(args.results)
@@ -70,6 +71,11 @@ def run(args: argparse.Namespace) -> int:
     if table.parent.name == "tables":
         source += " (the published table: this directory holds no summary/ of a run)"
     head = f"# Claim check\n\nRun `{args.results}`, config `{config}`, {source}.\n\n"
-    write_text_atomic(args.results / "check.md", head + claims_markdown(results, paper))
+    from darepro.analysis.claims import open_questions_markdown
+
+    questions = "\n".join(open_questions_markdown(run_))
+    print(questions, end="")
+    body = head + claims_markdown(results, paper) + "\n" + questions
+    write_text_atomic(args.results / "check.md", body)
     failed = any(o.status == "fail" for _, o in results)
     return 1 if failed and not args.exit_zero else 0

@@ -28,7 +28,7 @@ from darepro.results import (
     write_result,
 )
 from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, StepRecord
-from darepro.sim.planners import get_planner
+from darepro.sim.planners import get_planner, resolve_planner_config
 from darepro.world import load_world
 from darepro.world.mapfile import parse_number
 from darepro.world.starts import start_cells
@@ -372,6 +372,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.sets:
         config = apply_sets(config, args.sets)
+    config = resolve_planner_config(config, str(args.config or "config"))
     for job in plan_jobs(args, config):
         run_job(job, config, record, args.quiet, args.start_at)
     return 0

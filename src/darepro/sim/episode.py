@@ -29,7 +29,13 @@ from darepro.grid import FREE, UNKNOWN, GridFrame
 from darepro.sim.lidar import Scan, first_ray_angle, scan, segment_clear, thin_scan
 from darepro.sim.mapping import footprint, integrate_rays
 from darepro.sim.paths import PathSearch
-from darepro.sim.planners import Decision, PlanningContext, check_decision, get_planner
+from darepro.sim.planners import (
+    Decision,
+    PlanningContext,
+    check_decision,
+    get_planner,
+    resolve_planner_config,
+)
 from darepro.sim.robot_map import MapUpdate, RobotMap
 from darepro.sim.services import EpisodeServices
 from darepro.world.truth import World
@@ -169,7 +175,7 @@ class Episode:
     ) -> None:
         self.world = world
         self.start = world.check_start(start)
-        self.config = config
+        self.config = config = resolve_planner_config(config)
         spec = get_planner(config.planner.name)
         self.planner_name = spec.name
         self._plan = spec.bind(config.planner.params)
