@@ -24,7 +24,7 @@ from darepro.analysis.ablation import (
 )
 from darepro.cli.episode import apply_sets
 from darepro.config import EpisodeConfig, PlannerConfig, load_episode_config
-from darepro.sim.planners import planner_params_type
+from darepro.sim.planners import planner_params_type, resolve_planner_config
 
 PUBLIC = Path(__file__).resolve().parents[1] / "protocols" / "public_code.yaml"
 
@@ -36,9 +36,11 @@ def _base(planner: str) -> EpisodeConfig:
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_no_switch_is_the_paper_protocol_and_all_switches_the_public_profile(planner):
-    assert apply_sets(_base(planner), settings(frozenset(), planner)) == _base(planner)
-    public = apply_sets(_base(planner), settings(frozenset(KEYS), planner))
-    profile = load_episode_config(PUBLIC, planner={"name": planner})
+    # planner parameters stay plain data until resolved against the planner's dataclass
+    unchanged = apply_sets(_base(planner), settings(frozenset(), planner))
+    assert resolve_planner_config(unchanged) == _base(planner)
+    public = resolve_planner_config(apply_sets(_base(planner), settings(frozenset(KEYS), planner)))
+    profile = resolve_planner_config(load_episode_config(PUBLIC, planner={"name": planner}))
     if planner != "ig":
         assert public == profile
     else:

@@ -202,7 +202,9 @@ def test_check_on_the_committed_results_of_a_fresh_clone(tmp_path, capsys):
     config = repo / "workflow" / "config.yaml"
     assert main(["check", str(results), "--config", str(config), "--exit-zero"]) == 0
     out = capsys.readouterr().out
-    verdicts = dict(line.split()[:2] for line in out.splitlines()[1:])
+    # claim lines are "NAME VERDICT ..."; the open questions follow in their own section
+    lines = [line.split() for line in out.splitlines()[1:]]
+    verdicts = {w[0]: w[1] for w in lines if w and w[0] in CLAIMS}
     assert set(verdicts) == set(CLAIMS)
     for name in ("da_shorter_than_nf", "ig_longer_than_nf", "clutter_lengthens_every_method"):
         assert verdicts[name] == "PASS"

@@ -30,7 +30,7 @@ from darepro.sim.frontiers import decimate, frontier_mask
 from darepro.sim.lidar import first_ray_angle, scan, segment_clear, thin_scan
 from darepro.sim.mapping import footprint, integrate, integrate_rays
 from darepro.sim.paths import PathSearch, clearance, wall_penalty
-from darepro.sim.planners import PlanningContext, get_planner
+from darepro.sim.planners import PlanningContext, get_planner, resolve_planner_config
 from darepro.sim.predictions import predicted_free_cells
 from darepro.sim.robot_map import RobotMap
 from darepro.world.starts import farthest_point_starts, start_cells, uniform_starts
@@ -77,7 +77,7 @@ def test_bad_protocol_values_name_the_key():
 
 
 def test_public_code_profile_switches_every_difference():
-    cfg = load_episode_config(PUBLIC)
+    cfg = resolve_planner_config(load_episode_config(PUBLIC))
     default = ProtocolConfig()
     changed = [
         f.name

@@ -70,9 +70,11 @@ rule ablation:
         starts=config["ablation"]["starts"],
         samples=config["stats"]["bootstrap_samples"],
         seed=config["stats"]["bootstrap_seed"],
-        prefix=f"{RESULTS}/tables/ablation",
+        # ABLATION: the input's ENV/PLANNER/PROTOCOL/sK/result.json, five levels up
+        episodes=lambda wc, input: str(Path(input[0]).parents[4]),
+        prefix=lambda wc, output: output.csv.removesuffix(".csv"),
     shell:
-        "{params.darepro} ablation --episodes {ABLATION} --envs {params.envs}"
+        "{params.darepro} ablation --episodes {params.episodes} --envs {params.envs}"
         " --starts {params.starts} --out-prefix {params.prefix} --figure {output.figure}"
         " --report {output.report} --bootstrap-samples {params.samples}"
         " --bootstrap-seed {params.seed} > {log} 2>&1"

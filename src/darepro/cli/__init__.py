@@ -78,7 +78,8 @@ COMMANDS: list[tuple[str, str, str]] = [
     (
         "make-table",
         "darepro.cli.make_table",
-        "write Table I, Table II or the paired comparisons (CSV, Markdown, LaTeX)",
+        "write Table I, Table II, the paired comparisons or the baselines table (CSV, Markdown, "
+        "LaTeX)",
     ),
     ("make-figure", "darepro.cli.make_figure", "draw Fig. 1, 2, 4 or 5 (PNG and PDF)"),
     ("report", "darepro.cli.report", "write the Markdown report of a results directory"),
