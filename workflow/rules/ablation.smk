@@ -10,7 +10,9 @@ protocol (protocols/public_code.yaml), and each single switch on or off
 one after another; protocols that cannot differ for a planner share their episodes.
 """
 
-from darepro.analysis.ablation import episode_args, jobs
+# imported as a module: other rule files share this global namespace (user.smk has its own
+# episode_args)
+from darepro.analysis import ablation as ablation_plan
 
 ABLATION = f"{RESULTS}/ablation/episodes"
 ABLATION_STARTS = list(range(config["ablation"]["starts"]))
@@ -33,7 +35,7 @@ rule ablation_episodes:
         darepro=DAREPRO,
         args=lambda wc, input: " ".join(
             shlex.quote(a)
-            for a in episode_args(
+            for a in ablation_plan.episode_args(
                 str(input[0]),
                 wc.planner,
                 wc.sig,
@@ -54,7 +56,7 @@ rule ablation:
     input:
         [
             f"{ABLATION}/{env}/{planner}/{sig}/s{k}/result.json"
-            for env, planner, sig in jobs(config["ablation"]["envs"])
+            for env, planner, sig in ablation_plan.jobs(config["ablation"]["envs"])
             for k in ABLATION_STARTS
         ],
     output:

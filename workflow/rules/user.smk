@@ -9,7 +9,7 @@ config.yaml (the effective config), and table.csv, table.md, curves_MAP.png, REP
 if "user_experiment" in config:
     validate(config["user_experiment"], "../schemas/user.schema.yaml")
 
-    from darepro.analysis.user_experiment import episode_args, import_map_args, result_paths
+    from darepro.analysis import user_experiment as user_plan
     from darepro.errors import DareproError
     from darepro.sim.planners import get_planner
 
@@ -40,7 +40,7 @@ if "user_experiment" in config:
             umap="|".join(UX["maps"]),
         params:
             darepro=DAREPRO,
-            args=lambda wc: import_map_args(UX["maps"][wc.umap]),
+            args=lambda wc: user_plan.import_map_args(UX["maps"][wc.umap]),
             csv=lambda wc: Path(UX["maps"][wc.umap]["path"]).suffix.lower() == ".csv",
         run:
             if params.csv:  # a segment map is used as it is, with its starts file
@@ -69,7 +69,7 @@ if "user_experiment" in config:
             label="|".join(UX["planners"]),
         params:
             darepro=DAREPRO,
-            args=lambda wc: episode_args(UX, wc.umap, wc.label, f"{UDIR}/episodes"),
+            args=lambda wc: user_plan.episode_args(UX, wc.umap, wc.label, f"{UDIR}/episodes"),
         resources:
             mem_mb=2000,
             runtime=30 * len(USTARTS),
@@ -95,7 +95,7 @@ if "user_experiment" in config:
         conda:
             "../envs/darepro.yaml"
         input:
-            results=result_paths(UX, f"{UDIR}/episodes"),
+            results=user_plan.result_paths(UX, f"{UDIR}/episodes"),
             config=f"{UDIR}/config.yaml",
         output:
             table=f"{UDIR}/table.csv",
