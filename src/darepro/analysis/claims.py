@@ -286,13 +286,8 @@ def clutter_lengthens_every_method(run: Run) -> Outcome:
     return verdict(ok, "clean / cluttered, clean / cluttered, cluttered: " + "; ".join(parts))
 
 
-@claim(
-    "nf_frontier_exceeds_da",
-    "in Fig. 4, the peak of NF's mean frontier-size curve exceeds DA's",
-    "frontier_debt",
-)
-def nf_frontier_exceeds_da(run: Run) -> Outcome:
-    """Check that nearest frontier leaves more frontier behind than DA."""
+def _fig4_peaks(run: Run) -> dict[str, float] | Outcome:
+    """Return the peak of each planner's mean Fig. 4 frontier curve, or why there is none."""
     if run.cfg.fig4_env is None:
         return skip(f"{NOT_IN_RUN} (no fig4 in the config)")
     try:
@@ -300,7 +295,19 @@ def nf_frontier_exceeds_da(run: Run) -> Outcome:
     except ResultFileError as exc:
         return skip(f"result files not available ({exc})")
     grid = distance_grid([c for _, curves, _ in runs for c in curves])
-    peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
+    return {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
+
+
+@claim(
+    "nf_frontier_exceeds_da",
+    "in Fig. 4, the peak of NF's mean frontier-size curve exceeds DA's",
+    "frontier_debt",
+)
+def nf_frontier_exceeds_da(run: Run) -> Outcome:
+    """Check that nearest frontier leaves more frontier behind than DA."""
+    peaks = _fig4_peaks(run)
+    if isinstance(peaks, Outcome):
+        return peaks
     if NF_NAME not in peaks or DA not in peaks:
         return skip(f"{NOT_IN_RUN} (no finished NF and DA episodes in {run.cfg.fig4_env})")
     detail = ", ".join(f"{p.upper()} {v:.0f} cells" for p, v in peaks.items())
@@ -367,14 +374,9 @@ def da_beats_nf_at_c_p_0(run: Run) -> Outcome:
 )
 def frontier_size_ratios(run: Run) -> Outcome:
     """Compare how much more frontier NF leaves than DA, and IG than NF, with the paper."""
-    if run.cfg.fig4_env is None:
-        return skip(f"{NOT_IN_RUN} (no fig4 in the config)")
-    try:
-        runs = method_curves(run.frame, run.cfg)
-    except ResultFileError as exc:
-        return skip(f"result files not available ({exc})")
-    grid = distance_grid([c for _, curves, _ in runs for c in curves])
-    peaks = {m.planner: peak_mean_frontier(curves, grid) for m, curves, _ in runs if curves}
+    peaks = _fig4_peaks(run)
+    if isinstance(peaks, Outcome):
+        return peaks
     if not {"nf", "da", "ig"} <= set(peaks):
         return skip(f"{NOT_IN_RUN} (no finished NF, DA and IG episodes in {run.cfg.fig4_env})")
     return size_verdict(
