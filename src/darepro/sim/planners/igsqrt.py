@@ -13,7 +13,6 @@ unit of ``G``; the square root does.)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,14 +22,10 @@ from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.planners.information_gain import (
     InformationGainParams,
-    _decision,
-    _footprints,
     _ig_collapse,
     _ig_uses_predictions,
-    _preference,
-    gains_along_paths,
+    choose_by_gain,
 )
-from darepro.sim.planners.local import local_view, nearest_outside
 
 DEFAULT_LAMBDA = 1.0
 """Default gain affinity: one metre of path per metre of sqrt(newly seen area)."""
@@ -72,45 +67,7 @@ def sqrt_information_gain(ctx: PlanningContext, params: SqrtGainParams) -> Decis
     Candidates, tie-breaking, predictions, fallback
         As information gain (``lambda_m = 0`` is exactly nearest frontier).
     """
-    view = local_view(ctx)
-    if view.nearest is None:
-        return nearest_outside(ctx, view)
     s = ctx.frame.cell_size
-    width = ctx.frame.shape[1]
-    cache = _footprints(ctx, params)
-    goals = view.candidates
-    if view.nearest_is_global and view.nearest not in set(goals.tolist()):
-        goals = np.concatenate([[view.nearest], goals])
-    gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
-    d = view.search.length(goals)
-    scores = params.lambda_m * np.sqrt(gains * (s * s)) - d * s
-    order = _preference(goals, scores, view.nearest if view.nearest_is_global else None)
-    if not view.nearest_is_global:
-        best_local = int(order[0]) if len(order) else None
-        res = ctx.search_from_robot(stop_after=1)
-        nearest = int(res.targets_found[0])
-        g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
-        d_n = float(res.length(nearest))
-        score_n = params.lambda_m * math.sqrt(g_n * s * s) - d_n * s
-        if best_local is None or score_n >= scores[best_local]:
-            return _decision(
-                ctx, view, res, nearest, score_n, g_n, d_n, goals, scores, fallback=True
-            )
-        view = local_view(ctx)  # the global search replaced the local one: search again
-        i = best_local
-    else:
-        i = int(order[0])
-    goal = int(goals[i])
-    outside = not view.window.contains(np.array([goal // width, goal % width]))
-    return _decision(
-        ctx,
-        view,
-        view.search,
-        goal,
-        float(scores[i]),
-        int(gains[i]),
-        float(d[i]),
-        goals,
-        scores,
-        fallback=bool(outside),
+    return choose_by_gain(
+        ctx, params, lambda gains, d_m: params.lambda_m * np.sqrt(gains * (s * s)) - d_m
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -106,6 +106,24 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         The naive estimator casts its rays on the map completed by the predictor
         (``config.prediction``); the true one does not need them.
     """
+    return choose_by_gain(
+        ctx, params, lambda gains, d_m: _utility(ctx, params.lambda_m, gains, d_m)
+    )
+
+
+Utility = Callable[[NDArray[np.int64], NDArray[np.float64]], NDArray[np.float64]]
+"""``utility(gains, d_m)``: the score of candidates of gain ``gains`` (cells) at path
+lengths ``d_m`` (metres), higher is better."""
+
+
+def choose_by_gain(
+    ctx: PlanningContext, params: InformationGainParams, utility: Utility
+) -> Decision | None:
+    """Pick IG's goal under any ``utility`` of gain and path length (IG, IG-sqrt).
+
+    The candidates, gain estimators, tie-breaking and fallback of :func:`information_gain`;
+    only the score differs between the planners that share it.
+    """
     view = local_view(ctx)
     if view.nearest is None:  # nothing reachable near the robot: the nearest anywhere
         return nearest_outside(ctx, view)
@@ -118,7 +136,7 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         goals = np.concatenate([[view.nearest], goals])
     gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
     d = view.search.length(goals)
-    scores = _utility(ctx, params.lambda_m, gains, d * s)
+    scores = utility(gains, d * s)
     nearest_global = view.nearest if view.nearest_is_global else None
     order = _preference(goals, scores, nearest_global)
     if not view.nearest_is_global:
@@ -128,7 +146,7 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         nearest = int(res.targets_found[0])
         g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
         d_n = float(res.length(nearest))
-        score_n = float(_utility(ctx, params.lambda_m, np.array([g_n]), np.array([d_n * s]))[0])
+        score_n = float(utility(np.array([g_n]), np.array([d_n * s]))[0])
         if best_local is None or score_n >= scores[best_local]:
             return _decision(
                 ctx, view, res, nearest, score_n, g_n, d_n, goals, scores, fallback=True
