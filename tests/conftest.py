@@ -13,3 +13,10 @@ def pytest_collection_modifyitems(config, items):
     if dropped:
         config.hook.pytest_deselected(items=dropped)
         items[:] = keep
+    # Files with workflow runs or whole office episodes first (stable otherwise): under
+    # ``-n auto --dist loadfile`` the longest files then start first and the others fill the
+    # remaining workers, which keeps the suite's wall time near its longest file.
+    heavy = {
+        i.path for i in items if i.get_closest_marker("pipeline") or i.get_closest_marker("slow")
+    }
+    items.sort(key=lambda i: i.path not in heavy)
