@@ -30,7 +30,7 @@ from darepro.recording import (
     PREDICTED_OCCUPIED,
     UNOBSERVABLE,
     EpisodeRecorder,
-    MapPixels,
+    MapMetres,
     RecordingConfig,
     RecordingError,
     record_episode,
@@ -126,11 +126,12 @@ def test_distance_is_a_second_timeline_in_millimetres(nf_room):
     assert all(b > a for a, b in itertools.pairwise(dmm))
 
 
-def test_robot_and_trajectory_follow_the_episode(nf_room):
+def test_robot_and_trajectory_follow_the_episode_in_metres(nf_room):
     rec, res, w, *_ = nf_room
-    px = MapPixels(w.frame)
     robot = np.array([p[0] for p in rec.values("/world/robot", "Points2D:positions")])
-    assert np.allclose(robot, px.of_cells(res.trajectory))
+    assert np.allclose(robot, w.frame.center_of(res.trajectory))  # the map's own (x, y)
+    start = rec.static[("/world/start", "Points2D:positions")]
+    assert np.allclose(start, [robot[0]])
     segs = rec.values("/world/trajectory", "LineStrips2D:strips")
     ends = np.array([s[0][-1] for s in segs[1:]])
     assert np.allclose(ends, robot[1:])
@@ -147,11 +148,11 @@ def test_plans_and_termination_are_logged(nf_room):
     assert len(details) == res.plans and all("goal cell (" in t for t in details)
 
 
-def test_last_grid_is_the_final_map_drawn_flipped(nf_room):
+def test_last_grid_is_the_final_map_placed_on_its_cells(nf_room):
     rec, res, w, final, _ = nf_room
     h, wd = w.frame.shape
     last = np.array(rec.values("/world/grid", "SegmentationImage:buffer")[-1][0], np.uint8)
-    img = last.reshape(h, wd)[::-1]  # back to (row, col) with the row growing with y
+    img = last.reshape(h, wd)  # row 0 first, as the grid: the transform places it
     expect = final["grid"].copy()
     expect[final["fr"]] = FRONTIER
     expect[final["un"] & (final["grid"] == UNKNOWN)] = UNOBSERVABLE
@@ -159,13 +160,38 @@ def test_last_grid_is_the_final_map_drawn_flipped(nf_room):
     assert rec.steps("/world/grid", "SegmentationImage:buffer")[-1] == res.steps
 
 
+def _image_placement(rec, entity):
+    """The static translation and scale of an image entity: pixel (u, v) -> metres."""
+    (t,) = rec.static[(entity, "Transform3D:translation")]
+    (k,) = rec.static[(entity, "Transform3D:scale")]
+    assert k[2] == 1.0
+    return np.array(t[:2]), np.array(k[:2])
+
+
+def test_images_are_placed_on_their_cells_in_metres(nf_room):
+    rec, _, w, *_ = nf_room
+    frame = w.frame
+    for entity in ("/world/grid", "/world/truth"):
+        t, k = _image_placement(rec, entity)
+        assert np.allclose(k, frame.cell_size)
+        # the centre of pixel (col, row) lands on the centre of cell (row, col)
+        cells = np.array([(0, 0), (frame.shape[0] - 1, frame.shape[1] - 1), (3, 5)])
+        pixel_centres = cells[:, ::-1] + 0.5
+        assert np.allclose(t + pixel_centres * k, frame.center_of(cells))
+    # /world mirrors y (Rerun's 2D y axis points down), so north is drawn up
+    assert rec.static[("/world", "Transform3D:scale")] == [[1.0, -1.0, 1.0]]
+
+
 def test_walls_line_up_with_the_occupied_cells(nf_room):
     rec, _, w, *_ = nf_room
     truth = np.array(rec.static[("/world/truth", "SegmentationImage:buffer")][0], np.uint8)
     truth = truth.reshape(w.frame.shape)
-    strips = rec.static[("/world/walls", "LineStrips2D:strips")]
+    strips = np.array(rec.static[("/world/walls", "LineStrips2D:strips")])
+    assert np.allclose(strips.reshape(-1, 4), w.walls.segments)  # the map file's metres
+    t, k = _image_placement(rec, "/world/truth")
     for strip in strips:
-        for u, v in strip:  # every wall end point lies in a pixel drawn occupied
+        for xy in strip:  # every wall end point lies in a pixel drawn occupied
+            u, v = (xy - t) / k
             near = truth[
                 max(int(v) - 1, 0) : int(math.ceil(v)) + 1,
                 max(int(u) - 1, 0) : int(math.ceil(u)) + 1,
@@ -173,13 +199,25 @@ def test_walls_line_up_with_the_occupied_cells(nf_room):
             assert (near == OCCUPIED).any()
 
 
-def test_map_pixels_agree_for_metres_and_cells():
+def test_map_metres_agree_with_the_grid_frame():
     frame = GridFrame((-3.0, 2.0), 0.25, (7, 9))
-    px = MapPixels(frame)
+    m = MapMetres(frame)
     cells = np.array([(r, c) for r in range(7) for c in range(9)])
-    assert np.allclose(px.of_xy(frame.center_of(cells)), px.of_cells(cells))
-    lo, hi = frame.extent_xy[0], frame.extent_xy[3]
-    assert np.allclose(px.of_xy([[lo, hi]]), [[0.0, 0.0]])  # top-left corner of the image
+    assert np.allclose(m.of_cells(cells), frame.center_of(cells))
+    (cx, cy), (hx, hy) = m.box((1, 4, 2, 8))  # rows 1-3, columns 2-7
+    assert (cx - hx, cx + hx, cy - hy, cy + hy) == (-2.5, -1.0, 2.25, 3.0)
+
+
+def test_cli_recording_starts_at_the_requested_point_in_metres(room_map, tmp_path):
+    rrd = tmp_path / "ep.rrd"
+    args = ["episode", "--map", str(room_map), "--out", str(tmp_path / "ep"), "--quiet"]
+    assert main([*args, "--start-at", "1.3,1.1", "--max-steps", "5", "--record", str(rrd)]) == 0
+    rec = Recording(rrd)
+    step0, _, robot0 = rec.rows[("/world/robot", "Points2D:positions")][0]
+    assert step0 == 0
+    x, y = robot0[0]
+    # the centre of the 0.25 m cell holding (1.3, 1.1), in the map file's coordinates
+    assert abs(x - 1.375) < 1e-6 and abs(y - 1.125) < 1e-6
 
 
 def test_blueprint_and_metadata_are_stored(nf_room):
@@ -270,7 +308,7 @@ def windowed_planner():
 def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     path, res, w, _ = record(tmp_path, "pillared_hall", planner=windowed_planner)
     rec = Recording(path)
-    px = MapPixels(w.frame)
+    m = MapMetres(w.frame)
     centres = rec.values("/world/plan/window", "Boxes2D:centers")
     # the window is logged with the predictions made in it (every 8th), so the two agree
     window_steps = rec.steps("/world/plan/window", "Boxes2D:centers")
@@ -289,11 +327,17 @@ def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     assert len(preds) > 0
     classes = set(np.unique(np.concatenate([np.array(p[0]) for p in preds])))
     assert classes <= {0, PREDICTED_FREE, PREDICTED_OCCUPIED} and PREDICTED_FREE in classes
-    # the first window is the planner's, around the start cell, in map pixels
+    # the first window is the planner's, around the start cell, in metres
     r, c = res.trajectory[0]
     h, wd = w.frame.shape
     win = (max(r - 12, 0), min(r + 13, h), max(c - 12, 0), min(c + 13, wd))
-    centre, half = px.box(win)
+    centre, half = m.box(win)
+    s = w.frame.cell_size
+    assert np.allclose(np.array(centre) - half, w.frame.center_of([(win[0], win[2])])[0] - s / 2)
+    # the first prediction patch is placed with its lower-left pixel on the window's corner
+    t = rec.values("/world/plan/prediction", "Transform3D:translation")[0][0]
+    assert np.allclose(t[:2], np.array(centre) - half)
+    assert np.allclose(rec.values("/world/plan/prediction", "Transform3D:scale")[0][0], [s, s, 1])
     assert np.allclose(centres[0][0], centre)
     assert np.allclose(rec.values("/world/plan/window", "Boxes2D:half_sizes")[0][0], half)
     levels = rec.values("/events", "TextLog:level")

@@ -11,8 +11,8 @@ where ``(x0, y0)`` is :attr:`GridFrame.origin_xy` and ``s`` the cell size. The r
 stands at a cell centre. :meth:`GridFrame.cell_of` and :meth:`GridFrame.center_of` are the
 only converters between the two; nothing else in darepro converts by hand.
 
-Pictures (matplotlib) draw grids with ``origin="lower"``; the Rerun recorder flips rows,
-because Rerun's image y axis points down.
+Pictures (matplotlib) draw grids with ``origin="lower"``; Rerun recordings log metres and
+mirror y in one transform, because Rerun's 2D y axis points down (:mod:`darepro.recording`).
 """
 
 from __future__ import annotations

@@ -8,10 +8,14 @@ temporary name and renamed when complete.
 
 What a recording holds
 ----------------------
-Everything is drawn in *map pixels*: one unit is one grid cell and, because Rerun's image
-``y`` axis points down, rows are flipped: cell ``(r, c)`` of an ``H``-row grid covers
-``[c, c + 1] x [H - 1 - r, H - r]`` (see :class:`MapPixels`, the only converter). Walls,
-grids, robot and paths therefore line up.
+Everything under ``/world`` is in the map's own coordinates: metres, x east and y north, as
+in the map file (:mod:`darepro.grid`). Rerun's 2D view draws its y axis downwards, so the
+entity ``/world`` carries one static transform that mirrors y (``scale (1, -1, 1)``), and
+the map view (origin ``/``) shows north up while every logged position stays in metres.
+Images (the occupancy grid, the true raster, the predicted cells) are logged unflipped,
+row 0 first, each with a static or per-row transform that places pixel ``(col, row)`` on
+the square of cell ``(row, col)`` (translation the grid origin, scale the cell size; see
+:class:`MapMetres`, the only converter).
 
 * static: ``/world/walls`` (line strips), ``/world/truth`` (ground-truth raster, hidden by
   default), ``/world/start``, the annotation classes of :data:`CLASSES`, ``/meta/config``
@@ -129,8 +133,8 @@ def recording_config(data: dict[str, Any] | None = None) -> RecordingConfig:
 
 
 @dataclass(frozen=True)
-class MapPixels:
-    """The map-pixel frame of a recording: metres and cells to Rerun 2D coordinates.
+class MapMetres:
+    """Where a recording draws cells: the map's own metres, x east, y north.
 
     Parameters
     ----------
@@ -139,37 +143,47 @@ class MapPixels:
 
     Examples
     --------
-    >>> px = MapPixels(GridFrame((0.0, 0.0), 0.25, (4, 8)))
-    >>> px.of_cells([[0, 0], [3, 7]]).tolist()
-    [[0.5, 3.5], [7.5, 0.5]]
-    >>> px.of_xy([[0.0, 0.0], [2.0, 1.0]]).tolist()
-    [[0.0, 4.0], [8.0, 0.0]]
+    >>> m = MapMetres(GridFrame((-1.0, 2.0), 0.25, (4, 8)))
+    >>> m.of_cells([[0, 0], [3, 7]]).tolist()
+    [[-0.875, 2.125], [0.875, 2.875]]
+    >>> m.box((0, 2, 4, 8))
+    ([0.5, 2.25], [0.5, 0.25])
+    >>> m.image_transform(0, 4)
+    ((0.0, 2.0, 0.0), (0.25, 0.25, 1.0))
 
     """
 
     frame: GridFrame
 
-    def of_xy(self, xy: ArrayLike) -> NDArray[np.float32]:
-        """Map pixels ``(u, v)`` of world points ``(x, y)`` (metres), shape (..., 2)."""
-        p = np.asarray(xy, dtype=np.float64)
-        x0, y0 = self.frame.origin_xy
-        s = self.frame.cell_size
-        u = (p[..., 0] - x0) / s
-        v = self.frame.shape[0] - (p[..., 1] - y0) / s
-        return np.stack([u, v], axis=-1).astype(np.float32)
-
     def of_cells(self, rc: ArrayLike) -> NDArray[np.float32]:
-        """Map pixels of cell centres ``(row, col)``, shape (..., 2)."""
-        c = np.asarray(rc, dtype=np.float64)
-        u = c[..., 1] + 0.5
-        v = self.frame.shape[0] - c[..., 0] - 0.5
-        return np.stack([u, v], axis=-1).astype(np.float32)
+        """Return world points (metres) of cell centres ``(row, col)``, shape (..., 2), float32."""
+        c = np.asarray(rc, dtype=np.int64)
+        return self.frame.center_of(c.reshape(-1, 2)).reshape(c.shape).astype(np.float32)
 
     def box(self, window: tuple[int, int, int, int]) -> tuple[list[float], list[float]]:
-        """``(centre, half size)`` in map pixels of a half-open cell window (r0, r1, c0, c1)."""
+        """``(centre, half size)`` in metres of a half-open cell window (r0, r1, c0, c1)."""
         r0, r1, c0, c1 = window
-        h = self.frame.shape[0]
-        return [(c0 + c1) / 2, h - (r0 + r1) / 2], [(c1 - c0) / 2, (r1 - r0) / 2]
+        (x0, y0), s = self.frame.origin_xy, self.frame.cell_size
+        return [x0 + (c0 + c1) / 2 * s, y0 + (r0 + r1) / 2 * s], [
+            (c1 - c0) / 2 * s,
+            (r1 - r0) / 2 * s,
+        ]
+
+    def image_transform(
+        self, row: int = 0, col: int = 0
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Return ``(translation, scale)`` placing an image whose pixel (0, 0) is cell (row, col).
+
+        Rerun draws image pixel ``(u, v)`` (column, row) on the unit square
+        ``[u, u + 1] x [v, v + 1]`` of the image's entity; this transform makes that the
+        square of cell ``(row + v, col + u)`` in metres, so the image is logged unflipped.
+        """
+        (x0, y0), s = self.frame.origin_xy, self.frame.cell_size
+        return (x0 + col * s, y0 + row * s, 0.0), (s, s, 1.0)
+
+
+NORTH_UP = rr.Transform3D(scale=(1.0, -1.0, 1.0))
+"""The static transform of ``/world``: mirrors y, so that a 2D view (y down) shows north up."""
 
 
 def score_colors(scores: NDArray[np.float64]) -> NDArray[np.uint8]:
@@ -205,7 +219,9 @@ def map_blueprint() -> rrb.Blueprint:
     ]
     map_view = rrb.Spatial2DView(
         name="map",
-        origin="/world",
+        # the root's space: /world's transform (y mirrored) puts north up on screen
+        origin="/",
+        contents="/world/**",
         overrides={
             "/world/trajectory": rrb.VisibleTimeRanges(trail),
             "/world/truth": rrb.EntityBehavior(visible=False),
@@ -333,12 +349,12 @@ class EpisodeRecorder:
         self.rec = stream
         self.world = world
         self.settings = settings or RecordingConfig()
-        self.px = MapPixels(world.frame)
+        self.m = MapMetres(world.frame)
         self._beams = np.arange(0, config.sensor.n_rays, self.settings.ray_stride)
         steps = self.settings.flush_steps
         self._hit = np.zeros((steps, len(self._beams)), dtype=np.bool_)
         self._hit_xy = np.zeros((steps, len(self._beams), 2), dtype=np.float64)
-        self._max_range_px: NDArray[np.float32] | None = None  # set by the first scan
+        self._max_range_xy: NDArray[np.float32] | None = None  # set by the first scan
         self._buf = _Buffer()
         self._last_cell: tuple[int, int] | None = None
         self._pending_grid = 0
@@ -355,7 +371,7 @@ class EpisodeRecorder:
 
     # ------------------------------------------------------------------ static data
     def _log_static(self, start: tuple[int, int], config: EpisodeConfig, title: str | None) -> None:
-        rec, px, world = self.rec, self.px, self.world
+        rec, m, world = self.rec, self.m, self.world
         rec.set_log_time_enabled(False)
         rec.set_log_tick_enabled(False)
         name = title or f"{config.planner.name} on {world.walls.name}"
@@ -372,22 +388,26 @@ class EpisodeRecorder:
             ),
         )
         ctx = [(i, label, rgba) for i, label, rgba in CLASSES]
-        rec.log("/world", rr.AnnotationContext(ctx), static=True)
+        rec.log("/world", rr.AnnotationContext(ctx), NORTH_UP, static=True)
         transparent = [(i, label, (*rgba[:3], 0) if i == 0 else rgba) for i, label, rgba in ctx]
         rec.log("/world/plan/prediction", rr.AnnotationContext(transparent), static=True)
         truth = np.where(world.occupied, 2, np.where(world.interior, 1, 0)).astype(np.uint8)
-        rec.log("/world/truth", rr.SegmentationImage(truth[::-1], draw_order=-1.0), static=True)
-        seg = world.walls.segments
-        strips = np.stack([px.of_xy(seg[:, :2]), px.of_xy(seg[:, 2:])], axis=1)
+        translation, scale = m.image_transform()
+        placed = rr.Transform3D(translation=translation, scale=scale)  # pixel (c, r): cell (r, c)
+        rec.log("/world/truth", rr.SegmentationImage(truth, draw_order=-1.0), placed, static=True)
+        rec.log("/world/grid", placed, static=True)
+        seg = world.walls.segments.astype(np.float32)
+        strips = np.stack([seg[:, :2], seg[:, 2:]], axis=1)
+        s = world.frame.cell_size  # sizes below in metres: a quarter of a 0.25 m cell and so on
         rec.log(
             "/world/walls",
-            rr.LineStrips2D(strips, radii=0.25, colors=(30, 30, 200), draw_order=10.0),
+            rr.LineStrips2D(strips, radii=0.25 * s, colors=(30, 30, 200), draw_order=10.0),
             static=True,
         )
         rec.log(
             "/world/start",
             rr.Points2D(
-                px.of_cells([start]),
+                m.of_cells([start]),
                 radii=rr.Radius.ui_points(6.0),  # the same size at every zoom
                 colors=(0, 160, 255),
                 labels="start",
@@ -398,16 +418,16 @@ class EpisodeRecorder:
         points = {  # path: (radius, colour or None, draw order)
             # robot and goal in UI points: visible at full-map zoom
             "/world/robot": (rr.Radius.ui_points(7.0), (230, 30, 30), 50.0),
-            "/world/scan/hits": (0.4, (255, 40, 40), 20.0),
-            "/world/scan/max_range": (0.3, (120, 170, 255), 19.0),
+            "/world/scan/hits": (0.4 * s, (255, 40, 40), 20.0),
+            "/world/scan/max_range": (0.3 * s, (120, 170, 255), 19.0),
             "/world/plan/goal": (rr.Radius.ui_points(6.0), (0, 230, 120), 40.0),
-            "/world/plan/candidates": (0.6, None, 35.0),
+            "/world/plan/candidates": (0.6 * s, None, 35.0),
         }
         for path, (radius, color, order) in points.items():
             style = rr.Points2D.from_fields(radii=radius, colors=color, draw_order=order)
             rec.log(path, style, static=True)
         for path, (radius, color, order) in {
-            "/world/trajectory": (0.35, (230, 60, 160), 25.0),
+            "/world/trajectory": (0.35 * s, (230, 60, 160), 25.0),
             "/world/plan/path": (rr.Radius.ui_points(2.0), (0, 200, 255), 30.0),
         }.items():
             strips_style = rr.LineStrips2D.from_fields(radii=radius, colors=color, draw_order=order)
@@ -419,7 +439,7 @@ class EpisodeRecorder:
         )
         rec.log(
             "/world/plan/window",
-            rr.Boxes2D.from_fields(radii=0.4, colors=(255, 220, 0), draw_order=3.0),
+            rr.Boxes2D.from_fields(radii=0.4 * s, colors=(255, 220, 0), draw_order=3.0),
             static=True,
         )
         for key, label in (
@@ -446,8 +466,8 @@ class EpisodeRecorder:
         b.planning_ms.append(record.planning_s * 1e3)
         b.cell.append(record.cell)
         sc = record.scan
-        if self._max_range_px is None:
-            self._max_range_px = self._beam_ends(sc.theta0, sc.n_rays, sc.max_range)
+        if self._max_range_xy is None:
+            self._max_range_xy = self._beam_ends(sc.theta0, sc.n_rays, sc.max_range)
         i = len(b.step) - 1
         k = self.settings.ray_stride
         self._hit[i] = sc.hit[::k]
@@ -483,7 +503,7 @@ class EpisodeRecorder:
         mask &= m.unobservable
         np.multiply(mask.view(np.uint8), 4, out=layer)
         code += layer
-        np.copyto(img, code[::-1])  # contiguous work first, one flipped copy (5x faster)
+        np.copyto(img, code)  # row 0 first: the image's transform places it
         self._buf.grid_time.append((step, dmm))
         self._pending_grid = 0
 
@@ -504,10 +524,10 @@ class EpisodeRecorder:
         self._plans_with_prediction += 1
         if (self._plans_with_prediction - 1) % self.settings.prediction_every:
             return False  # thinned: the viewer shows the last logged prediction and window
-        _, r1, c0, _ = d.window
-        patch = _PREDICTION_CLASSES[d.prediction[::-1]]  # flipped like the grid
-        h = self.world.frame.shape[0]
-        self._buf.predictions.append((step, dmm, float(c0), float(h - r1), patch))
+        r0, _, c0, _ = d.window
+        patch = _PREDICTION_CLASSES[d.prediction]  # row r0 first, as the grid
+        x, y, _ = self.m.image_transform(r0, c0)[0]
+        self._buf.predictions.append((step, dmm, x, y, patch))
         self._had_prediction = True
         return True
 
@@ -520,14 +540,14 @@ class EpisodeRecorder:
         """Send the buffered steps to the stream in columns."""
         b = self._buf
         if b.step:
-            rec, px = self.rec, self.px
+            rec, m = self.rec, self.m
             index = _time_columns(b.step, b.distance_mm)
             for key in ("distance_m", "coverage_m2", "frontier_cells", "planning_ms"):
                 values = np.asarray(getattr(b, key), dtype=np.float64)
                 rec.send_columns(f"/metrics/{key}", index, rr.Scalars.columns(scalars=values))
-            robot = px.of_cells(np.asarray(b.cell))
+            robot = m.of_cells(np.asarray(b.cell))
             rec.send_columns("/world/robot", index, rr.Points2D.columns(positions=robot))
-            prev = robot[:1] if self._last_cell is None else px.of_cells([self._last_cell])
+            prev = robot[:1] if self._last_cell is None else m.of_cells([self._last_cell])
             segs = np.stack([np.concatenate([prev, robot[:-1]]), robot], axis=1)
             strips = _strips(segs.reshape(-1, 2), np.full(len(segs), 2))
             rec.send_columns("/world/trajectory", index, rr.LineStrips2D.columns(strips=strips))
@@ -555,12 +575,14 @@ class EpisodeRecorder:
             for p in patches
         ]
         translation = np.array([(p[2], p[3], 0.0) for p in pred], dtype=np.float32)
+        s = self.world.frame.cell_size
+        scale = np.tile(np.array([s, s, 1.0], dtype=np.float32), (len(pred), 1))
         self.rec.send_columns(
             "/world/plan/prediction",
             _time_columns([p[0] for p in pred], [p[1] for p in pred]),
             [
                 *rr.SegmentationImage.columns(buffer=buffers, format=formats),
-                *rr.Transform3D.columns(translation=translation),
+                *rr.Transform3D.columns(translation=translation, scale=scale),
             ],
         )
 
@@ -580,22 +602,21 @@ class EpisodeRecorder:
         self._frames = self._new_frames()  # Rerun may still read the old one
 
     def _beam_ends(self, theta0: float, n_rays: int, max_range: float) -> NDArray[np.float32]:
-        """Offsets (map pixels) from the robot to the maximum-range end of each logged beam."""
+        """Offsets (metres) from the robot to the maximum-range end of each logged beam."""
         a = theta0 + self._beams * (2.0 * math.pi / n_rays)
-        r = max_range / self.world.frame.cell_size
-        return (np.stack([np.cos(a), -np.sin(a)], axis=1) * r).astype(np.float32)  # v points down
+        return (np.stack([np.cos(a), np.sin(a)], axis=1) * max_range).astype(np.float32)
 
-    def _send_scans(self, index: list[rr.TimeColumn], robot_px: NDArray[np.float32]) -> None:
+    def _send_scans(self, index: list[rr.TimeColumn], robot_xy: NDArray[np.float32]) -> None:
         n = len(self._buf.step)
         hit = self._hit[:n]
-        hits = self.px.of_xy(self._hit_xy[:n][hit])  # a copy: the buffers are reused
+        hits = self._hit_xy[:n][hit].astype(np.float32)  # a copy: the buffers are reused
         self.rec.send_columns(
             "/world/scan/hits",
             index,
             rr.Points2D.columns(positions=hits).partition(hit.sum(axis=1)),
         )
-        assert self._max_range_px is not None
-        ends = robot_px[:, None, :] + self._max_range_px[None, :, :]
+        assert self._max_range_xy is not None
+        ends = robot_xy[:, None, :] + self._max_range_xy[None, :, :]
         self.rec.send_columns(
             "/world/scan/max_range",
             index,
@@ -606,17 +627,17 @@ class EpisodeRecorder:
         dec = self._buf.decisions
         if not dec:
             return
-        rec, px, frame = self.rec, self.px, self.world.frame
+        rec, m, frame = self.rec, self.m, self.world.frame
         steps = [s for s, _, _ in dec]
         index = _time_columns(steps, [m for _, m, _ in dec])
         ds = [d for _, _, d in dec]
         n_path = np.array([len(d.path) for d in ds])
         path_cells = np.concatenate([d.path for d in ds])
-        strips = _strips(px.of_cells(path_cells), n_path)
+        strips = _strips(m.of_cells(path_cells), n_path)
         rec.send_columns("/world/plan/path", index, rr.LineStrips2D.columns(strips=strips))
         goals = np.array([d.goal for d in ds], dtype=np.int64)
         rec.send_columns(
-            "/world/plan/goal", index, rr.Points2D.columns(positions=px.of_cells(goals))
+            "/world/plan/goal", index, rr.Points2D.columns(positions=m.of_cells(goals))
         )
         counts = np.array([len(d.candidates) for d in ds])
         cand = np.concatenate([np.asarray(d.candidates, np.int64).reshape(-1, 2) for d in ds])
@@ -628,13 +649,13 @@ class EpisodeRecorder:
             "/world/plan/candidates",
             index,
             [
-                *rr.Points2D.columns(positions=px.of_cells(cand), colors=colors).partition(counts),
+                *rr.Points2D.columns(positions=m.of_cells(cand), colors=colors).partition(counts),
                 *rr.AnyValues.columns(score=scores).partition(counts),
             ],
         )
         rows = self._buf.window_rows
         shown = [d for d, row in zip(ds, rows, strict=True) if row]
-        boxes = [px.box(d.window) for d in shown if d.window is not None]
+        boxes = [m.box(d.window) for d in shown if d.window is not None]
         if shown:
             rec.send_columns(
                 "/world/plan/window",
