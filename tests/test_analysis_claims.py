@@ -27,7 +27,8 @@ def _results(tmp_path, config=CONFIG, overrides=None):
 
 
 def _check(root, *extra):
-    return main(["check", str(root), "--config", str(root / "summary" / "config.yaml"), *extra])
+    config = str(root / "summary" / "config.yaml")
+    return main(["check", str(root), "--config", config, "--out", str(root / "check.md"), *extra])
 
 
 def test_every_claim_passes_on_data_that_agrees_with_the_paper(tmp_path, capsys):
@@ -45,7 +46,7 @@ def test_check_defaults_to_the_runs_own_config(tmp_path, capsys):
     config = copy.deepcopy(CONFIG)
     del config["table2"]
     root = _results(tmp_path, config)
-    assert main(["check", str(root)]) == 0
+    assert main(["check", str(root), "--out", str(root / "check.md")]) == 0
     assert re.search(r"clutter_lengthens_every_method +SKIP", capsys.readouterr().out)
     assert f"config `{root / 'summary' / 'config.yaml'}`" in (root / "check.md").read_text()
 
@@ -199,8 +200,20 @@ def test_check_on_the_committed_results_of_a_fresh_clone(tmp_path, capsys):
         (tmp_path / t).parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(repo / t, tmp_path / t)
     results = tmp_path / "results"
+
+    def snapshot():
+        return {
+            str(f.relative_to(tmp_path)): (f.read_bytes(), f.stat().st_mtime_ns)
+            for f in sorted(tmp_path.rglob("*"))
+            if f.is_file()
+        }
+
+    before = snapshot()
+    assert sorted(before) == sorted(tracked)
     config = repo / "workflow" / "config.yaml"
     assert main(["check", str(results), "--config", str(config), "--exit-zero"]) == 0
+    # checking the committed results writes nothing into them (a clone stays clean)
+    assert snapshot() == before
     out = capsys.readouterr().out
     # claim lines are "NAME VERDICT ..."; the open questions follow in their own section
     lines = [line.split() for line in out.splitlines()[1:]]
@@ -212,5 +225,21 @@ def test_check_on_the_committed_results_of_a_fresh_clone(tmp_path, capsys):
     for name in ("nf_frontier_exceeds_da", "frontier_size_ratios"):
         assert verdicts[name] == "SKIP"
     assert "result files not available" in out
-    md = (results / "check.md").read_text()
+    md_path = tmp_path / "elsewhere" / "check.md"
+    args = ["check", str(results), "--config", str(config), "--exit-zero", "--out", str(md_path)]
+    assert main(args) == 0
+    assert capsys.readouterr().out == out  # --out adds the file, the verdicts are the same
+    assert snapshot().keys() == {*before, str(md_path.relative_to(tmp_path))}
+    md = md_path.read_text()
     assert f"episodes `{results / 'tables' / 'episodes.csv'}` (the published table" in md
+    for name in CLAIMS:
+        assert f"`{name}`" in md or name in md
+
+
+def test_check_out_must_be_a_file_name(tmp_path, capsys):
+    root = _results(tmp_path)
+    capsys.readouterr()
+    assert main(["check", str(root), "--out", str(root)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("darepro: error: --out: ") and "is a directory" in err
+    assert not (root / "check.md").exists()

@@ -249,4 +249,4 @@ rule check:
         # The verdict is in check.md and the report; a failed claim does not fail the run
         # (run `darepro check results` for a non-zero exit status).
         "{params.darepro} check {params.results} --config {input.config} --exit-zero"
-        " > {log} 2>&1"
+        " --out {output} > {log} 2>&1"

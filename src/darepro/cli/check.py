@@ -16,10 +16,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Evaluate every registered claim of the paper on RESULTS_DIR/summary/"
         "episodes.csv, or, where that is absent (a fresh clone), on the published "
         "RESULTS_DIR/tables/episodes.csv (and, for Fig. 4, on the result files it names), "
-        "print a table of verdicts (PASS, FAIL, DIFFERS: the sign agrees but a size the paper "
-        "states is off by a factor of two or more, SKIP) and write it to RESULTS_DIR/check.md. "
-        "A claim whose experiment or files are not in the run is skipped. Exit status 1 if a "
-        "claim fails (unless --exit-zero), 0 otherwise.",
+        "and print a table of verdicts (PASS, FAIL, DIFFERS: the sign agrees but a size the "
+        "paper states is off by a factor of two or more, SKIP); with --out, also write it as "
+        "Markdown (the workflow writes RESULTS_DIR/check.md so). Nothing is written without "
+        "--out, so checking the committed results leaves a clone's files as they are. A claim "
+        "whose experiment or files are not in the run is skipped. Exit status 1 if a claim "
+        "fails (unless --exit-zero), 0 otherwise.",
     )
     p.add_argument("results", type=Path, metavar="RESULTS_DIR", help="results directory")
     p.add_argument(
@@ -32,9 +34,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--claim", action="append", metavar="NAME", help="check only this claim (repeatable)"
     )
     p.add_argument(
+        "--out",
+        type=Path,
+        metavar="FILE.md",
+        help="also write the verdicts as Markdown to this file (default: write nothing)",
+    )
+    p.add_argument(
         "--exit-zero",
         action="store_true",
-        help="exit 0 even if a claim fails (the verdict is still printed and in check.md)",
+        help="exit 0 even if a claim fails (the verdict is still printed, and written to --out)",
     )
     p.set_defaults(func=run)
 
@@ -51,12 +59,18 @@ def run(args: argparse.Namespace) -> int:
     )
     from darepro.analysis.experiments import load_analysis_config
     from darepro.analysis.paper import load_paper_values
-    from darepro.errors import UnknownNameError
+    from darepro.errors import ConfigError, UnknownNameError
     from darepro.world.mapfile import write_text_atomic
 
     for name in args.claim or ():
         if name not in CLAIMS:
             raise UnknownNameError("claim", name, CLAIMS)
+    if args.out is not None:
+        from darepro.results import check_writable_parent
+
+        if args.out.is_dir():
+            raise ConfigError(f"--out: {str(args.out)!r} is a directory; expected a file name")
+        check_writable_parent(args.out.parent, "--out", args.out)
     config = args.config
     if config is None:
         own = args.results / "summary" / "config.yaml"
@@ -75,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
 
     questions = "\n".join(open_questions_markdown(run_))
     print(questions, end="")
-    body = head + claims_markdown(results, paper) + "\n" + questions
-    write_text_atomic(args.results / "check.md", body)
+    if args.out is not None:
+        body = head + claims_markdown(results, paper) + "\n" + questions
+        write_text_atomic(args.out, body)
     failed = any(o.status == "fail" for _, o in results)
     return 1 if failed and not args.exit_zero else 0
