@@ -7,9 +7,12 @@ Usage::
 For each command it runs ``python -X importtime -m darepro.cli ARGS`` ``--repeat`` times in
 fresh processes and prints the import time (the sum of the cumulative times of the
 top-level imports, as ``-X importtime`` reports them: the interpreter's own start-up is not
-included), the process's wall time, and which heavy packages were imported. ``--src DIR``
-measures another source tree (say, an older commit exported with ``git archive``) with the
-same interpreter and packages: ``PYTHONPATH=DIR`` is put in front.
+included), the process's wall time, and which heavy packages were imported (at any depth;
+``darepro.sim`` is the simulator, ``darepro.sim.planners`` the planner registry).
+``--src DIR`` measures another source tree (say, an older commit exported with
+``git archive``) with the same interpreter and packages: ``PYTHONPATH=DIR`` is put in front.
+``--only WORD`` measures only the commands whose arguments start with WORD (repeatable,
+say ``--only map-info``).
 """
 
 from __future__ import annotations
@@ -29,10 +32,11 @@ COMMANDS = [
     ["planners"],
     ["map-info", "--help"],
     ["map-info", str(ROOT / "maps" / "maze.csv")],
+    ["map-info", str(ROOT / "maps" / "maze.csv"), "--json"],
     ["episode", "--help"],
 ]
 HEAVY = ["numpy", "numba", "scipy", "skimage", "shapely", "matplotlib", "pandas", "rerun"]
-HEAVY += ["snakemake"]
+HEAVY += ["snakemake", "darepro.sim", "darepro.sim.planners"]
 
 
 def measure(args: list[str], env: dict[str, str]) -> tuple[float, float, set[str]]:
@@ -67,6 +71,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5, help="runs per command (default 5)")
     ap.add_argument("--src", type=Path, help="source tree to measure instead of the installed one")
+    ap.add_argument(
+        "--only", action="append", metavar="WORD", help="only the commands starting with WORD"
+    )
     args = ap.parse_args()
     env = dict(os.environ)
     if args.src is not None:
@@ -74,6 +81,8 @@ def main() -> None:
     print("| command | imports (s), median | min | wall (s), median | heavy packages imported |")
     print("|---|---:|---:|---:|---|")
     for cmd in COMMANDS:
+        if args.only and cmd[0] not in args.only:
+            continue
         runs = [measure(cmd, env) for _ in range(args.repeat)]
         imports = [r[0] for r in runs]
         walls = [r[1] for r in runs]

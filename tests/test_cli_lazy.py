@@ -111,3 +111,14 @@ def test_map_options_default_min_obstacle_is_the_raster_modules():
     from darepro.world.raster import MIN_OBSTACLE_M2
 
     assert cli_default == MIN_OBSTACLE_M2
+
+
+@pytest.mark.parametrize("extra", [[], ["--json"]])
+def test_map_info_of_a_file_imports_no_simulator_numba_or_rerun(tmp_path, extra):
+    walls, _ = CATALOGUE["l_room_with_door"]()
+    path = tmp_path / "room.csv"
+    write_segments(path, walls)
+    loaded = _modules_after(["map-info", str(path), *extra])
+    assert "darepro.world.mapinfo" in loaded  # it did describe the map
+    assert not loaded & {"numba", "rerun", "matplotlib", "snakemake"}, sorted(loaded)
+    assert not any(m.startswith("darepro.sim") for m in loaded)  # nor the planner registry

@@ -1,3 +1,9 @@
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
 import numpy as np
 import pytest
 
@@ -6,8 +12,8 @@ from darepro.config import GridConfig
 from darepro.errors import StartLocationError
 from darepro.grid import GridFrame
 from darepro.reference import rasterize_reference
-from darepro.world.mapfile import WallMap
-from darepro.world.truth import build_world, frame_for, rasterize_segments
+from darepro.world.mapfile import WallMap, read_segments
+from darepro.world.truth import TOUCH_EPS_M, build_world, frame_for, rasterize_segments
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -78,3 +84,87 @@ def test_segment_index_lists_every_wall_in_reach():
         x, y = rng.uniform(0, 30, 2)
         near = set(np.flatnonzero(shapely.distance(lines, shapely.Point(x, y)) < 4.5).tolist())
         assert near <= set(w.index.candidates(x, y).tolist())
+
+
+# The numba loop that rasterised walls before the NumPy version (so that rasterising, and
+# with it `darepro map-info`, imports no numba); the two must agree bit for bit, or the
+# committed episodes would change.
+@numba.njit(cache=False)
+def _numba_rasterize_loop(seg, ox, oy, s, e, out):  # pragma: no cover - compiled
+    rows, cols = out.shape
+    for k in range(seg.shape[0]):
+        u0 = (seg[k, 0] - ox) / s
+        v0 = (seg[k, 1] - oy) / s
+        u1 = (seg[k, 2] - ox) / s
+        v1 = (seg[k, 3] - oy) / s
+        umin = min(u0, u1)
+        umax = max(u0, u1)
+        c_lo = max(0, int(math.floor(umin - e)) - 1)
+        c_hi = min(cols - 1, int(math.floor(umax + e)) + 1)
+        for c in range(c_lo, c_hi + 1):
+            a = max(umin, c - e)
+            b = min(umax, c + 1 + e)
+            if a > b:
+                continue
+            if u1 == u0:
+                vlo = min(v0, v1)
+                vhi = max(v0, v1)
+            else:
+                va = v0 + (a - u0) * (v1 - v0) / (u1 - u0)
+                vb = v0 + (b - u0) * (v1 - v0) / (u1 - u0)
+                vlo = min(va, vb)
+                vhi = max(va, vb)
+            r_lo = max(0, int(math.ceil(vlo - 1 - e)))
+            r_hi = min(rows - 1, int(math.floor(vhi + e)))
+            for r in range(r_lo, r_hi + 1):
+                out[r, c] = True
+
+
+def _numba_raster(segments, frame):
+    out = np.zeros(frame.shape, dtype=np.bool_)
+    seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
+    ox, oy = frame.origin_xy
+    _numba_rasterize_loop(seg, ox, oy, frame.cell_size, TOUCH_EPS_M / frame.cell_size, out)
+    return out
+
+
+def _hostile_segments(rng, n=400):
+    """Segments on and near grid lines and corners, tiny, vertical, horizontal, outside."""
+    k = rng.integers(-4, 60, size=(n, 4)).astype(np.float64) * 0.25
+    jitter = rng.choice([0.0, 1e-9, -1e-9, 1e-12, 0.125, 1e-6], size=(n, 4))
+    seg = k + jitter
+    seg[: n // 4, 2] = seg[: n // 4, 0]  # vertical
+    seg[n // 4 : n // 2, 3] = seg[n // 4 : n // 2, 1]  # horizontal
+    seg[n // 2 : n // 2 + 20, 2:] = seg[n // 2 : n // 2 + 20, :2]  # points
+    seg[-50:] = rng.uniform(-3.0, 17.0, size=(50, 4))  # anywhere
+    return seg
+
+
+@pytest.mark.parametrize("cell", [0.25, 0.1, 0.3])
+def test_numpy_rasteriser_is_bit_identical_to_the_numba_loop(cell):
+    repo = Path(__file__).resolve().parent.parent
+    grid = GridConfig(cell_size_m=cell)
+    paths = [p for p in sorted((repo / "maps").glob("*.csv")) if ".starts" not in p.name]
+    cases = [read_segments(p) for p in paths]
+    cases += [CATALOGUE[name]()[0] for name in CATALOGUE]
+    rng = np.random.default_rng(7)
+    cases += [random_walls(rng) for _ in range(5)]
+    for walls in cases:
+        frame = frame_for(walls, grid)
+        assert np.array_equal(
+            rasterize_segments(walls.segments, frame), _numba_raster(walls.segments, frame)
+        ), walls.name
+    frame = GridFrame((-0.5, -0.75), cell, (40, 50))  # segments partly outside the grid
+    for _ in range(5):
+        seg = _hostile_segments(rng)
+        assert np.array_equal(rasterize_segments(seg, frame), _numba_raster(seg, frame))
+    assert not rasterize_segments(np.zeros((0, 4)), frame).any()
+
+
+def test_importing_the_world_imports_no_numba():
+    code = (
+        "import sys; import darepro.world, darepro.world.mapinfo, darepro.world.starts; "
+        "print('numba' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

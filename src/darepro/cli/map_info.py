@@ -33,13 +33,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
-    from darepro.config import EpisodeConfig  # here, so that `map-info --help` is instant
-    from darepro.results import check_writable_parent
+    # imported here, so that `map-info --help` is instant; and neither the simulator
+    # (darepro.sim, the planner registry) nor Rerun or matplotlib, unless --picture
+    from darepro.config import EpisodeConfig
     from darepro.world import load_world
     from darepro.world.mapinfo import map_info
     from darepro.world.starts import start_cells
 
     if args.picture is not None:
+        from darepro.results import check_writable_parent
+
         if Path(args.picture).suffix.lower() not in (".png", ".pdf", ".svg"):
             raise ConfigError(
                 f"--picture: {str(args.picture)!r}; expected a file name ending in .png, "

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
-import numba
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -349,7 +349,7 @@ def rasterize_segments(segments: NDArray[np.float64], frame: GridFrame) -> NDArr
     """
     out = np.zeros(frame.shape, dtype=np.bool_)
     seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
-    _rasterize_kernel(
+    _rasterize_cells(
         seg,
         frame.origin_xy[0],
         frame.origin_xy[1],
@@ -360,37 +360,49 @@ def rasterize_segments(segments: NDArray[np.float64], frame: GridFrame) -> NDArr
     return out
 
 
-@numba.njit(cache=True)
-def _rasterize_kernel(
+def _rasterize_cells(
     seg: NDArray[np.float64], ox: float, oy: float, s: float, e: float, out: NDArray[np.bool_]
-) -> None:  # pragma: no cover - compiled
+) -> None:
+    """Set the cells each segment's grown squares meet (NumPy, all segments at once).
+
+    For every segment and every column its x range (grown by ``e`` cells) spans, the
+    segment's y range over that column strip gives the rows; the arithmetic is the one of
+    the former numba loop, operation for operation, so the raster is bit-identical
+    (``tests/test_truth.py`` compares the two). NumPy keeps ``map-info`` and every tool that
+    only rasterises free of numba's import.
+    """
     rows, cols = out.shape
-    for k in range(seg.shape[0]):
-        u0 = (seg[k, 0] - ox) / s
-        v0 = (seg[k, 1] - oy) / s
-        u1 = (seg[k, 2] - ox) / s
-        v1 = (seg[k, 3] - oy) / s
-        umin = min(u0, u1)
-        umax = max(u0, u1)
-        c_lo = max(0, int(math.floor(umin - e)) - 1)
-        c_hi = min(cols - 1, int(math.floor(umax + e)) + 1)
-        for c in range(c_lo, c_hi + 1):
-            a = max(umin, c - e)
-            b = min(umax, c + 1 + e)
-            if a > b:
-                continue
-            if u1 == u0:
-                vlo = min(v0, v1)
-                vhi = max(v0, v1)
-            else:
-                va = v0 + (a - u0) * (v1 - v0) / (u1 - u0)
-                vb = v0 + (b - u0) * (v1 - v0) / (u1 - u0)
-                vlo = min(va, vb)
-                vhi = max(va, vb)
-            r_lo = max(0, int(math.ceil(vlo - 1 - e)))
-            r_hi = min(rows - 1, int(math.floor(vhi + e)))
-            for r in range(r_lo, r_hi + 1):
-                out[r, c] = True
+    u0 = (seg[:, 0] - ox) / s
+    v0 = (seg[:, 1] - oy) / s
+    u1 = (seg[:, 2] - ox) / s
+    v1 = (seg[:, 3] - oy) / s
+    umin = np.minimum(u0, u1)
+    umax = np.maximum(u0, u1)
+    c_lo = np.maximum(0, np.floor(umin - e).astype(np.int64) - 1)
+    c_hi = np.minimum(cols - 1, np.floor(umax + e).astype(np.int64) + 1)
+    k, c = _runs(c_lo, np.maximum(c_hi - c_lo + 1, 0))  # (segment, column) pairs
+    a = np.maximum(umin[k], c - e)
+    b = np.minimum(umax[k], c + 1 + e)
+    keep = a <= b
+    k, c, a, b = k[keep], c[keep], a[keep], b[keep]
+    su0, sv0, su1, sv1 = u0[k], v0[k], u1[k], v1[k]
+    vertical = su1 == su0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        va = sv0 + (a - su0) * (sv1 - sv0) / (su1 - su0)
+        vb = sv0 + (b - su0) * (sv1 - sv0) / (su1 - su0)
+    vlo = np.where(vertical, np.minimum(sv0, sv1), np.minimum(va, vb))
+    vhi = np.where(vertical, np.maximum(sv0, sv1), np.maximum(va, vb))
+    r_lo = np.maximum(0, np.ceil(vlo - 1 - e).astype(np.int64))
+    r_hi = np.minimum(rows - 1, np.floor(vhi + e).astype(np.int64))
+    pair, r = _runs(r_lo, np.maximum(r_hi - r_lo + 1, 0))
+    out[r, c[pair]] = True
+
+
+def _runs(first: NDArray[np.int64], n: NDArray[np.int64]) -> tuple[NDArray[np.int64], ...]:
+    """``(owner, value)`` of the runs ``first[i], first[i] + 1, ...`` of ``n[i]`` values each."""
+    owner = np.repeat(np.arange(len(n)), n)
+    starts = np.cumsum(n) - n
+    return owner, first[owner] + (np.arange(int(n.sum())) - starts[owner])
 
 
 def rasterize_segments_as_lines(
@@ -413,6 +425,8 @@ def rasterize_segments_as_lines(
     [[0, 1, 0], [0, 0, 0]]
 
     """
+    from darepro.world.kernels import traverse_cells  # numba, imported only here
+
     out = np.zeros(frame.shape, dtype=np.bool_)
     seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
     ox, oy = frame.origin_xy
@@ -428,52 +442,15 @@ def rasterize_segments_as_lines(
     return out
 
 
-@numba.njit(cache=True)
-def traverse_cells(
-    u0: float, v0: float, u1: float, v1: float, out: NDArray[np.bool_]
-) -> None:  # pragma: no cover - compiled
-    """Set in ``out`` the cells a segment passes through (cell units, column u, row v).
+def __getattr__(name: str) -> Any:
+    """``traverse_cells`` (a numba kernel, :mod:`darepro.world.kernels`), imported on use.
 
-    Grid traversal (Amanatides and Woo): start in the cell containing ``(u0, v0)``; step
-    into the next cell across whichever grid line the segment meets first (the vertical one
-    on a tie), up to the cell containing ``(u1, v1)``. Cells outside ``out`` are skipped.
+    Importing this module does not import numba, so that tools which only rasterise
+    (``darepro map-info``) start quickly; ``from darepro.world.truth import traverse_cells``
+    still works.
     """
-    rows, cols = out.shape
-    c = int(math.floor(u0))
-    r = int(math.floor(v0))
-    c_end = int(math.floor(u1))
-    r_end = int(math.floor(v1))
-    du = u1 - u0
-    dv = v1 - v0
-    step_c = 1 if du > 0 else -1
-    step_r = 1 if dv > 0 else -1
-    if du != 0.0:
-        nxt_u = c + 1.0 if du > 0 else float(c)
-        t_u = (nxt_u - u0) / du
-        dt_u = abs(1.0 / du)
-    else:
-        t_u = math.inf
-        dt_u = math.inf
-    if dv != 0.0:
-        nxt_v = r + 1.0 if dv > 0 else float(r)
-        t_v = (nxt_v - v0) / dv
-        dt_v = abs(1.0 / dv)
-    else:
-        t_v = math.inf
-        dt_v = math.inf
-    n_max = abs(c_end - c) + abs(r_end - r) + 1
-    for _ in range(n_max):
-        if 0 <= r < rows and 0 <= c < cols:
-            out[r, c] = True
-        if r == r_end and c == c_end:
-            break
-        if t_u <= t_v:
-            if t_u > 1.0:
-                break
-            c += step_c
-            t_u += dt_u
-        else:
-            if t_v > 1.0:
-                break
-            r += step_r
-            t_v += dt_v
+    if name == "traverse_cells":
+        from darepro.world.kernels import traverse_cells
+
+        return traverse_cells
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
