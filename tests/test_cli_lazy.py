@@ -7,6 +7,7 @@ modules get imported, which does not depend on how busy the machine is.
 import argparse
 import importlib
 import json
+import os
 import subprocess
 import sys
 
@@ -122,3 +123,23 @@ def test_map_info_of_a_file_imports_no_simulator_numba_or_rerun(tmp_path, extra)
     assert "darepro.world.mapinfo" in loaded  # it did describe the map
     assert not loaded & {"numba", "rerun", "matplotlib", "snakemake"}, sorted(loaded)
     assert not any(m.startswith("darepro.sim") for m in loaded)  # nor the planner registry
+
+
+def test_a_closed_pipe_ends_the_command_quietly(tmp_path):
+    walls, _ = CATALOGUE["l_room_with_door"]()
+    path = tmp_path / "room.csv"
+    write_segments(path, walls)
+    read, write = os.pipe()
+    os.close(read)  # `darepro map-info FILE | head -0`: nobody reads what it prints
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "darepro.cli", "map-info", str(path)],
+            stdout=write,
+            stderr=subprocess.PIPE,
+            text=True,
+            check=False,
+        )
+    finally:
+        os.close(write)
+    assert proc.returncode == 141
+    assert proc.stderr == ""  # no traceback
