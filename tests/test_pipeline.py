@@ -55,7 +55,7 @@ def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess[str]:
 
 def rows(path: Path) -> list[dict[str, str]]:
     with open(path, newline="") as fh:
-        return [{k: r[k] for k in COMPARED} for r in csv.DictReader(fh)]
+        return [{k: r.get(k, "") for k in COMPARED} for r in csv.DictReader(fh)]
 
 
 @pytest.fixture(scope="module")

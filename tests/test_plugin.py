@@ -1,7 +1,8 @@
 """A planner from outside the package, found through its entry point, end to end.
 
-``tests/plugin`` is a distribution of one module (``darepro_farthest.py``) whose
-``pyproject.toml`` declares the entry point ``farthest`` in the group ``darepro.planners``.
+``tests/plugin`` is a distribution of two modules, a planner each (``darepro_farthest.py``,
+and ``darepro_ranked.py`` with a parameter), whose ``pyproject.toml`` declares the entry
+points ``farthest`` and ``ranked`` in the group ``darepro.planners``.
 It is installed into a temporary site directory the way pip lays out an installed
 distribution (the module beside a ``.dist-info`` with its ``entry_points.txt``), then,
 with no edit under ``src/`` or ``workflow/``, it runs from the CLI, from a workflow config
@@ -20,15 +21,21 @@ from pathlib import Path
 import pytest
 import yaml
 
+from darepro.analysis.episodes import read_episodes
+from darepro.analysis.experiments import Method, method_of
+from darepro.experiments import PlannerEntry
+
 ROOT = Path(__file__).resolve().parents[1]
 PLUGIN = ROOT / "tests" / "plugin"
 
 
 def install(site: Path) -> dict[str, str]:
     """Install the plugin into ``site``; return the environment that sees it."""
-    meta = tomllib.loads((PLUGIN / "pyproject.toml").read_text())["project"]
+    doc = tomllib.loads((PLUGIN / "pyproject.toml").read_text())
+    meta = doc["project"]
     site.mkdir(parents=True, exist_ok=True)
-    shutil.copy(PLUGIN / "darepro_farthest.py", site)
+    for module in doc["tool"]["setuptools"]["py-modules"]:
+        shutil.copy(PLUGIN / f"{module}.py", site)
     info = site / f"{meta['name'].replace('-', '_')}-{meta['version']}.dist-info"
     info.mkdir()
     (info / "METADATA").write_text(
@@ -49,6 +56,7 @@ def test_the_entry_point_planner_runs_from_the_cli_and_checks(tmp_path):
     cli = [sys.executable, "-m", "darepro.cli"]
     listed = subprocess.run([*cli, "planners"], env=env, capture_output=True, text=True)
     assert "farthest" in listed.stdout
+    assert "ranked" in listed.stdout and "parameters: rank=1" in listed.stdout
     ok = subprocess.run(
         [*cli, "check-planner", "farthest"], env=env, capture_output=True, text=True
     )
@@ -64,6 +72,46 @@ def test_the_entry_point_planner_runs_from_the_cli_and_checks(tmp_path):
     )
     assert run.returncode == 0, run.stderr
     assert '"name": "farthest"' in (out / "result.json").read_text()
+
+
+def test_two_settings_of_a_plugin_planner_are_two_rows_of_the_episode_table(tmp_path):
+    # ``ranked`` (tests/plugin/darepro_ranked.py) has one parameter, ``rank``, that neither
+    # the ``gain`` nor the ``lambda_m`` column holds: its spec's variant names it (rank1,
+    # rank2), and so does the episode table's ``params`` column.
+    env = install(tmp_path / "site")
+    cli = [sys.executable, "-m", "darepro.cli"]
+    for rank in (1, 2):
+        run = subprocess.run(
+            [*cli, "episode", "--map", "maps/maze.csv", "--planner", "ranked", "--start", "0"]
+            + ["--set", f"planner.params.rank={rank}", "--max-steps", "150"]
+            + ["--out", str(tmp_path / "eps" / f"r{rank}"), "--quiet"],
+            env=env,
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+        )
+        assert run.returncode == 0, run.stderr
+    table = tmp_path / "episodes.csv"
+    agg = subprocess.run(
+        [*cli, "aggregate", str(tmp_path / "eps"), "--out", str(table)],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert agg.returncode == 0, agg.stderr
+    frame = read_episodes(table)
+    assert frame["planner"].tolist() == ["ranked", "ranked"]
+    assert frame["params"].tolist() == ["rank1", "rank2"]
+    assert frame["d_T_m"].iloc[0] != frame["d_T_m"].iloc[1]  # two different episodes
+    assert "params" in table.read_text().splitlines()[0].split(",")
+    for rank in (1, 2):
+        m = Method("ranked", params=f"rank{rank}")
+        assert frame[m.mask(frame)]["result"].str.contains(f"/r{rank}/").tolist() == [True]
+
+    # the method of a config entry carries the same name, and so does its label
+    tsp = method_of(PlannerEntry("tsp", {"solver": "christofides"}))
+    assert (tsp.params, tsp.label) == ("christofides", "TSP (christofides)")
+    assert method_of(PlannerEntry("tsp")).label == "TSP"  # the defaults go unsaid
 
 
 @pytest.mark.pipeline

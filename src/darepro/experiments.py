@@ -45,8 +45,14 @@ PREDICTIONS = ("same", "clean", "cluttered")
 
 NF, DA, IG = "nf", "da", "ig"
 """The paper's methods (Table I, Figs. 1, 4, 5, Table II): nearest frontier, the reference
-of every paired comparison, distance advantage and information gain."""
+of every paired comparison, distance advantage and information gain. The one place outside
+the planners' own modules where their names are written: the analysis, the ablation, the
+claims and the workflow name the paper's methods through these constants, everything else
+about a planner through its :class:`~darepro.sim.planners.PlannerSpec`."""
 PAPER_METHODS = (NF, DA, IG)
+TSP = "tsp"
+"""The public code's frontier-tour baseline, which the open question "is DA shorter than
+TSP?" compares with DA (``darepro.analysis.claims``)."""
 
 
 def _num(text: str) -> float:

@@ -243,11 +243,7 @@ def validate_result(doc: Any, source: str | Path) -> None:
     params = planner.get("params")
     if params is not None and not isinstance(params, dict):
         v.fail("config.planner.params", params, "a JSON object or null")
-    if planner["name"] == "ig":
-        params = params or {}
-        v.number(params, "lambda_m", where="config.planner.params.")
-        if not isinstance(params.get("gain"), str):
-            v.fail("config.planner.params.gain", params.get("gain"), "a gain estimator name")
+    _check_planner_params(v, planner["name"], params)
     tags = doc.get("tags", {})
     if not isinstance(tags, dict) or not all(
         isinstance(k, str) and isinstance(t, str) for k, t in tags.items()
@@ -266,6 +262,30 @@ def validate_result(doc: Any, source: str | Path) -> None:
     if index is not None and not (_is_int(index) and index >= 0):
         v.fail("start.index", index, "an integer >= 0 or null")
     _check_curves(v, v.section(doc, "curves"), d_T, area, doc)
+
+
+def _check_planner_params(v: _Validator, name: str, params: dict[str, Any] | None) -> None:
+    """Check that the parameters naming the episode's variant are there and all are valid.
+
+    Which parameters name a variant (and so a row of a table) is the planner's spec's
+    ``path_params`` (IG: ``gain``, ``lambda_m``); the values are checked against its
+    parameter dataclass. A planner that cannot be loaded here is left to the episode
+    table, which names it.
+    """
+    from darepro.sim.planners import get_planner
+
+    try:
+        spec = get_planner(name)
+    except DareproError:
+        return
+    params = params or {}
+    for _, key in spec.path_params or ():
+        if key not in params:
+            v.fail(f"config.planner.params.{key}", None, f"a parameter of planner {name!r}")
+    try:
+        spec.params(params, "config.planner.params")
+    except ConfigError as exc:
+        raise ResultError(f"{v.source}: {exc} (not a valid darepro result document)") from None
 
 
 def _check_curves(

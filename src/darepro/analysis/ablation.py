@@ -35,8 +35,10 @@ import pandas as pd
 from darepro.analysis.curves import distance_grid, peak_mean_frontier, read_curve
 from darepro.analysis.stats import compare, mean_std, paired_differences
 from darepro.errors import DareproError
+from darepro.experiments import DA, IG, NF, PAPER_METHODS
+from darepro.sim.planners import get_planner
 
-PLANNERS = ("nf", "da", "ig")
+PLANNERS = PAPER_METHODS
 
 
 @dataclass(frozen=True)
@@ -113,7 +115,7 @@ SWITCHES: tuple[Switch, ...] = (
             "planner.params.lambda_m": 0.75,
             "planner.params.gain": "true",
         },
-        only=("ig",),
+        only=(IG,),
     ),
     Switch(
         "starts",
@@ -169,8 +171,8 @@ def row_by_name(name: str) -> Row:
 def effective(on: Iterable[str], planner: str) -> frozenset[str]:
     """Return the switches of ``on`` that can change ``planner``'s episodes (module doc)."""
     eff = {k for k in on if BY_KEY[k].only is None or planner in (BY_KEY[k].only or ())}
-    if planner == "nf" and "paths" not in eff:
-        eff.discard("extent")
+    if not get_planner(planner).predicts() and "paths" not in eff:
+        eff.discard("extent")  # the extent of the predictions changes only their readers
     return frozenset(eff)
 
 
@@ -194,11 +196,12 @@ def parse_signature(sig: str) -> frozenset[str]:
 def settings(on: Iterable[str], planner: str) -> list[str]:
     """``--set KEY=VALUE`` assignments of a protocol for ``planner``, every switch explicit."""
     on = frozenset(on)
+    own = get_planner(planner).plain_params()
     out = []
     for s in SWITCHES:
         values = s.public if s.key in on else s.paper
         for key, value in values.items():
-            if key.startswith("planner.") and planner != "ig":
+            if key.startswith("planner.params.") and key.split(".")[-1] not in own:
                 continue
             out.append(f"{key}={json.dumps(value) if isinstance(value, str) else value}")
     return out
@@ -290,11 +293,11 @@ def ablation_table(
     lines = []
     for r in rows():
         means = {p: mean_std(runs[(r.name, p)]["d_T_m"])[0] for p in PLANNERS}
-        claims = means["da"] < means["nf"] < means["ig"]
-        nf_da = [read_curve(f) for p in ("nf", "da") for f in runs[(r.name, p)]["result"]]
+        claims = means[DA] < means[NF] < means[IG]
+        nf_da = [read_curve(f) for p in (NF, DA) for f in runs[(r.name, p)]["result"]]
         grid = distance_grid(nf_da)
-        nf_c = [read_curve(f) for f in runs[(r.name, "nf")]["result"]]
-        da_c = [read_curve(f) for f in runs[(r.name, "da")]["result"]]
+        nf_c = [read_curve(f) for f in runs[(r.name, NF)]["result"]]
+        da_c = [read_curve(f) for f in runs[(r.name, DA)]["result"]]
         peak = peak_mean_frontier(nf_c, grid) / peak_mean_frontier(da_c, grid)
         for p in PLANNERS:
             cur = runs[(r.name, p)]
@@ -323,7 +326,7 @@ def ablation_table(
                     "unfinished": int((~cur["finished"]).sum()),
                     "mean_m": mean,
                     "std_m": std,
-                    "ratio_nf": mean / means["nf"],
+                    "ratio_nf": mean / means[NF],
                     "delta_m": delta,
                     "ci_low_m": low,
                     "ci_high_m": high,
@@ -349,14 +352,14 @@ def table_markdown(table: pd.DataFrame) -> str:
     out = [head]
     for (_env, name), g in table.groupby(["env", "row"], sort=False):
         by = {r["planner"]: r for _, r in g.iterrows()}
-        first = by["nf"]
+        first = by[NF]
         label = BY_KEY[first["switch"]].label if first["switch"] else ""
         base = f" vs {first['departs_from']}" if first["departs_from"] else ""
         out.append(
-            f"| {name} | {label}{base} | {_cell(by['nf'])} | {_cell(by['da'])} "
-            f"| {_cell(by['ig'])} | {_fmt(by['da']['ratio_nf'], 3)} "
-            f"| {_fmt(by['ig']['ratio_nf'], 3)} "
-            f"| {_delta(by['nf'])} | {_delta(by['da'])} | {_delta(by['ig'])} "
+            f"| {name} | {label}{base} | {_cell(by[NF])} | {_cell(by[DA])} "
+            f"| {_cell(by[IG])} | {_fmt(by[DA]['ratio_nf'], 3)} "
+            f"| {_fmt(by[IG]['ratio_nf'], 3)} "
+            f"| {_delta(by[NF])} | {_delta(by[DA])} | {_delta(by[IG])} "
             f"| {'PASS' if first['claims'] else 'FAIL'} | {_fmt(first['peak_ratio_nf_da'], 2)} |\n"
         )
     return "".join(out)
@@ -385,7 +388,6 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colours = {"nf": "#4c72b0", "da": "#55a868", "ig": "#c44e52"}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True)
     for ax, base in zip(axes, ("paper", "public"), strict=True):
         sub = table[(table["departs_from"] == base) & (table["switch"] != "")]
@@ -402,10 +404,10 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
                     y,
                     xerr=err,
                     fmt="o",
-                    color=colours[p],
+                    color=get_planner(p).colour,
                     ms=4,
                     capsize=2,
-                    label=p.upper() if i == 0 else None,
+                    label=get_planner(p).label if i == 0 else None,
                 )
         ax.axvline(0.0, color="0.6", lw=0.8)
         sign = "+" if base == "paper" else "−"
@@ -442,7 +444,7 @@ def report_section(table: pd.DataFrame, figure: str) -> str:
             f"\nClaims DA < NF < IG: {len(set(g['row'])) - len(fails)} of {len(set(g['row']))} "
             f"rows pass{'; fail: ' + ', '.join(fails) if fails else ''}.\n"
         )
-        nf = g[(g["planner"] == "nf") & (g["departs_from"] == "paper") & (g["switch"] != "")]
+        nf = g[(g["planner"] == NF) & (g["departs_from"] == "paper") & (g["switch"] != "")]
         if not nf.empty:
             top = nf.loc[nf["delta_m"].abs().idxmax()]
             lines.append(

@@ -43,7 +43,7 @@ from darepro.analysis.series import c_p_series, lambda_series, nf_reference
 from darepro.analysis.stats import summarise
 from darepro.analysis.table_text import markdown
 from darepro.analysis.tables import paired
-from darepro.experiments import DA
+from darepro.experiments import DA, IG, PAPER_METHODS, TSP
 from darepro.experiments import NF as NF_NAME
 
 Status = Literal["pass", "fail", "differs", "skip"]
@@ -332,9 +332,9 @@ def table1_percentages(run: Run) -> Outcome:
     envs = [e for e in run.cfg.table1_envs or () if e in run.paper.table1_environments]
     sizes = []
     for env in envs:
-        p_nf, p_da, p_ig = (run.paper.table1(m, env) for m in ("nf", "da", "ig"))
+        p_nf, p_da, p_ig = (run.paper.table1(m, env) for m in PAPER_METHODS)
         assert p_nf is not None and p_da is not None and p_ig is not None
-        da = _table1_ratio(run, Method("da", c_p=math.inf), env)
+        da = _table1_ratio(run, Method(DA, c_p=math.inf), env)
         ig = _table1_ratio(run, run.cfg.ig(math.inf), env)
         if math.isfinite(da):
             sizes.append((f"{env} DA better than NF by", 1 - da, 1 - p_da.mean / p_nf.mean))
@@ -356,7 +356,7 @@ def da_beats_nf_at_c_p_0(run: Run) -> Outcome:
     if run.cfg.fig5_env is None:
         return skip(f"{NOT_IN_RUN} (no fig5 in the config)")
     series = c_p_series(run.frame, run.cfg, run.paper)
-    da0 = series[(series["planner"] == "da") & (series["c_p"] == 0) & (series["n"] > 0)]
+    da0 = series[(series["planner"] == DA) & (series["c_p"] == 0) & (series["n"] > 0)]
     nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
     paper_da0 = run.paper.fig5_da(0.0)
     if da0.empty or nf.n == 0 or paper_da0 is None:
@@ -377,12 +377,12 @@ def frontier_size_ratios(run: Run) -> Outcome:
     peaks = _fig4_peaks(run)
     if isinstance(peaks, Outcome):
         return peaks
-    if not {"nf", "da", "ig"} <= set(peaks):
+    if not set(PAPER_METHODS) <= set(peaks):
         return skip(f"{NOT_IN_RUN} (no finished NF, DA and IG episodes in {run.cfg.fig4_env})")
     return size_verdict(
         [
-            ("NF / DA", peaks["nf"] / peaks["da"], run.paper.size("frontier_debt", "nf_over_da")),
-            ("IG / NF", peaks["ig"] / peaks["nf"], run.paper.size("frontier_debt", "ig_over_nf")),
+            ("NF / DA", peaks[NF_NAME] / peaks[DA], run.paper.size("frontier_debt", "nf_over_da")),
+            ("IG / NF", peaks[IG] / peaks[NF_NAME], run.paper.size("frontier_debt", "ig_over_nf")),
         ],
         unit="x",
     )
@@ -471,12 +471,11 @@ OPEN_QUESTIONS: dict[str, OpenQuestion] = {}
 
 def _da_vs_tsp(run: Run) -> Outcome:
     from darepro.analysis.experiments import method_of
-    from darepro.experiments import DA
 
     envs = run.cfg.baselines_envs
-    tsp = [e for e in run.cfg.baselines_planners if e.name == "tsp"]
+    tsp = [e for e in run.cfg.baselines_planners if e.name == TSP]
     if envs is None or not tsp:
-        return skip(f"{NOT_IN_RUN} (no baselines with tsp in the config)")
+        return skip(f"{NOT_IN_RUN} (no baselines with {TSP} in the config)")
     da, other = Method(DA, c_p=math.inf), method_of(tsp[0])
     parts, answers = [], []
     for env in envs:

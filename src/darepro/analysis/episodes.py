@@ -12,6 +12,12 @@ A row identifies its episode by its fields, never by the directory it was found 
   parameters, as its :class:`~darepro.sim.planners.PlannerSpec` says (not NF, not IG with
   true gain). A field that does not apply is ``""`` for text and NaN for numbers (an
   empty CSV cell);
+* ``params``: the planner's other parameters that name its variant in result paths, written
+  as the path writes them (its spec's ``path_params``: ``elkai`` for TSP, ``rank2`` for a
+  plugin's ``rank = 2``; see :meth:`~darepro.sim.planners.PlannerSpec.variant_params`), so
+  that two settings of any planner are two rows. The column is written to CSV only when a
+  row has a value (the paper's planners never do, so their tables keep the paper's
+  columns) and read as ``""`` when absent;
 * ``start``: the result's start index (its ``start`` tag must agree when both are there).
 
 ``finished`` is False for an episode whose ``termination`` is not
@@ -41,7 +47,7 @@ from darepro.world.mapfile import write_text_atomic
 FINISHED = "no_reachable_frontier"
 """The termination of an episode that explored everything it could reach."""
 
-TEXT_COLUMNS = ("truth", "prediction", "planner", "gain", "termination", "result")
+TEXT_COLUMNS = ("truth", "prediction", "planner", "gain", "params", "termination", "result")
 NUMBER_COLUMNS = ("lambda_m", "c_p", "d_T_m", "known_interior_fraction")
 INT_COLUMNS = ("start", "steps", "plans", "fallbacks")
 EPISODE_COLUMNS = (
@@ -51,6 +57,7 @@ EPISODE_COLUMNS = (
     "gain",
     "lambda_m",
     "c_p",
+    "params",
     "start",
     "d_T_m",
     "steps",
@@ -61,8 +68,12 @@ EPISODE_COLUMNS = (
     "fallbacks",
     "result",
 )
-"""The columns of an episode table, in order."""
-KEY_COLUMNS = ("truth", "prediction", "planner", "gain", "lambda_m", "c_p", "start")
+"""The columns of an episode table, in order (``params`` only when a row has one)."""
+OPTIONAL_COLUMNS = ("params",)
+"""Columns left out of the CSV text when every row has ``""``, and read as ``""`` if absent."""
+OWN_COLUMNS = ("gain", "lambda_m")
+"""Planner parameters with a column of their own (not repeated in ``params``)."""
+KEY_COLUMNS = ("truth", "prediction", "planner", "gain", "lambda_m", "c_p", "params", "start")
 """The columns that identify an episode; no two rows of a table share them."""
 
 
@@ -142,8 +153,13 @@ def episode_row(doc: Mapping[str, Any], result: str) -> dict[str, Any]:
         c_p = _c_p(config["prediction"]["c_p_cells"])
         gain = str(params["gain"]) if "gain" in params else ""
         lambda_m = float(params["lambda_m"]) if "lambda_m" in params else math.nan
-        if not _spec(planner, result).predicts(params):
+        spec = _spec(planner, result)
+        if not spec.predicts(params):
             c_p = math.nan
+        try:
+            variant = spec.variant_params(params, exclude=OWN_COLUMNS)
+        except ConfigError as exc:
+            raise ResultFileError(f"{result}: planner parameters: {exc}") from exc
         prediction_map = doc["map"].get("prediction_map")
         default_prediction = "same" if prediction_map is None else Path(prediction_map).stem
         row = {
@@ -153,6 +169,7 @@ def episode_row(doc: Mapping[str, Any], result: str) -> dict[str, Any]:
             "gain": gain,
             "lambda_m": lambda_m,
             "c_p": c_p,
+            "params": variant,
             "start": _start(doc, tags, result),
             "d_T_m": float(doc["d_T_m"]),
             "steps": int(doc["steps"]),
@@ -194,7 +211,16 @@ def unfinished(frame: pd.DataFrame) -> pd.DataFrame:
 
 def episodes_csv(frame: pd.DataFrame) -> str:
     """Return an episode table as CSV text (numbers at full precision, ``inf`` as ``inf``)."""
-    return str(frame.loc[:, list(EPISODE_COLUMNS)].to_csv(index=False, lineterminator="\n"))
+    return str(frame.loc[:, _written(frame)].to_csv(index=False, lineterminator="\n"))
+
+
+def _written(frame: pd.DataFrame) -> list[str]:
+    """Return the columns of the CSV text: all but the optional ones that are all empty."""
+    return [
+        c
+        for c in EPISODE_COLUMNS
+        if c not in OPTIONAL_COLUMNS or (c in frame.columns and (frame[c] != "").any())
+    ]
 
 
 def write_episodes(path: str | Path, frame: pd.DataFrame) -> None:
@@ -235,6 +261,9 @@ def read_episodes(path: str | Path) -> pd.DataFrame:
     except OSError as exc:
         raise ResultFileError(f"{path}: cannot read the episode table ({exc})") from exc
     raw = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
+    for c in OPTIONAL_COLUMNS:
+        if c not in raw.columns:
+            raw[c] = ""
     missing = [c for c in EPISODE_COLUMNS if c not in raw.columns]
     if missing:
         raise ResultFileError(
@@ -267,7 +296,8 @@ def _checked(frame: pd.DataFrame, source: str) -> pd.DataFrame:
             f"{source}: {len(same)} episodes share truth={first['truth']!r}, "
             f"prediction={first['prediction']!r}, planner={first['planner']!r}, "
             f"gain={first['gain']!r}, lambda_m={first['lambda_m']}, c_p={first['c_p']}, "
-            f"start={first['start']} ({', '.join(same['result'])}); expected one"
+            f"params={first['params']!r}, start={first['start']} "
+            f"({', '.join(same['result'])}); expected one"
         )
     order = frame.sort_values([*key, "result"], na_position="first", kind="mergesort")
     return order.reset_index(drop=True)

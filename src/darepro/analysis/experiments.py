@@ -25,6 +25,7 @@ from typing import Any, TypeVar
 import pandas as pd
 import yaml
 
+from darepro.analysis.episodes import OWN_COLUMNS
 from darepro.errors import ConfigError
 from darepro.experiments import DA, IG, PlannerEntry, planner_entries
 from darepro.experiments import NF as NF_NAME
@@ -60,6 +61,10 @@ class Method:
         Gain affinity of a planner with a ``lambda_m`` parameter, metres; NaN for others.
     c_p : float
         Prediction range, cells (``inf``: unlimited); NaN for planners without predictions.
+    params : str
+        The planner's other parameters that name its variant, as the episode table's
+        ``params`` column writes them (``elkai``); ``""`` for the paper's planners. The
+        label shows them where they are not the planner's defaults.
 
     Examples
     --------
@@ -74,6 +79,7 @@ class Method:
     gain: str = ""
     lambda_m: float = math.nan
     c_p: float = math.nan
+    params: str = ""
 
     @property
     def uses_predictions(self) -> bool:
@@ -83,14 +89,17 @@ class Method:
     @property
     def label(self) -> str:
         """A short human-readable name."""
+        spec = get_planner(self.planner)
         parts = []
+        if self.params and self.params != spec.variant_params(None, exclude=OWN_COLUMNS):
+            parts.append(self.params)  # settings other than the defaults
         if self.gain:
             parts.append(self.gain)
         if not math.isnan(self.lambda_m):
             parts.append(f"λ={self.lambda_m:g}")
         if not math.isnan(self.c_p):
             parts.append(f"c_p={self.c_p:g}")
-        name = get_planner(self.planner).label
+        name = spec.label
         return f"{name} ({', '.join(parts)})" if parts else name
 
     def mask(self, frame: pd.DataFrame) -> pd.Series:
@@ -99,6 +108,10 @@ class Method:
         m &= frame["gain"] == self.gain
         m &= _same(frame["lambda_m"], self.lambda_m)
         m &= _same(frame["c_p"], self.c_p)
+        if "params" in frame.columns:
+            m &= frame["params"] == self.params
+        elif self.params:
+            m &= False
         return m
 
 
@@ -122,6 +135,7 @@ def method_of(entry: PlannerEntry, c_p: float = math.inf) -> Method:
         str(full.get("gain", "")),
         float(full.get("lambda_m", math.nan)),
         c_p if spec.predicts(full) else math.nan,
+        spec.variant_params(full, exclude=OWN_COLUMNS),
     )
 
 

@@ -20,6 +20,8 @@ from darepro.analysis.experiments import AnalysisConfig, required
 from darepro.analysis.plotting import COLOURS, save_png_pdf
 from darepro.analysis.series import lambda_series, nf_reference
 from darepro.analysis.stats import Summary
+from darepro.experiments import IG
+from darepro.sim.planners import get_planner
 
 
 def draw_fig1(series: pd.DataFrame, nf: Summary, env: str) -> Figure:
@@ -32,7 +34,11 @@ def draw_fig1(series: pd.DataFrame, nf: Summary, env: str) -> Figure:
         ax.axhline(nf.mean, color="black", linestyle=":", linewidth=1.0, zorder=1)
         if np.isfinite(nf.std):
             ax.axhspan(nf.mean - nf.std, nf.mean + nf.std, color="black", alpha=0.06, zorder=0)
-    for gain, dx, colour in (("naive", -shift, COLOURS["ig"]), ("true", shift, COLOURS["ig_true"])):
+    label = get_planner(IG).label
+    for gain, dx, colour in (
+        ("naive", -shift, COLOURS[IG]),
+        ("true", shift, COLOURS[f"{IG}_true"]),
+    ):
         s = series[(series["gain"] == gain) & (series["n"] > 0)]
         if s.empty:
             continue
@@ -45,7 +51,7 @@ def draw_fig1(series: pd.DataFrame, nf: Summary, env: str) -> Figure:
             markersize=5,
             capsize=3,
             color=colour,
-            label=f"IG, {gain} gain" + (" (c_p = 0)" if gain == "naive" else ""),
+            label=f"{label}, {gain} gain" + (" (c_p = 0)" if gain == "naive" else ""),
         )
     if nf.n:
         ax.errorbar(

@@ -27,6 +27,8 @@ from darepro.analysis.plotting import COLOURS, PAPER_COLOUR, save_png_pdf
 from darepro.analysis.series import c_p_series, nf_reference
 from darepro.analysis.stats import Summary
 from darepro.analysis.table_text import c_p_label
+from darepro.experiments import DA, IG, NF
+from darepro.sim.planners import get_planner
 
 
 def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -> Figure:
@@ -42,18 +44,19 @@ def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -
     fig = Figure(figsize=(12.0, 4.6), layout="constrained")
     da_ax, ig_ax, rx = fig.subplots(1, 3)
     handles: dict[str, Any] = {}
+    nf_l = get_planner(NF).label
     for a in (da_ax, ig_ax):
         line = _nf_line(a, nf.mean, nf.std, len(values))
         if line is not None:
-            handles["NF, ours (± 1 std)"] = line
+            handles[f"{nf_l}, ours (± 1 std)"] = line
     _nf_line(rx, 1.0, nf.std / nf.mean if nf.n else math.nan, len(values))
-    for planner, a in (("da", da_ax), ("ig", ig_ax)):
+    for planner, a in ((DA, da_ax), (IG, ig_ax)):
         s = series[(series["planner"] == planner) & (series["n"] > 0)]
         if s.empty:
             continue
         x = np.array([pos[v] for v in s["c_p"]])
         style = {"marker": "o", "markersize": 5, "capsize": 3, "color": COLOURS[planner]}
-        name = "DA" if planner == "da" else "IG (naive gain)"
+        name = get_planner(planner).label + (" (naive gain)" if planner == IG else "")
         handles[f"{name}, ours"] = a.errorbar(x, s["mean"], yerr=s["std"].fillna(0.0), **style)
         rx.errorbar(x, s["ratio_nf"], yerr=(s["std"] / nf.mean).fillna(0.0), **style)
     paper_x = [pos[c] for c, _ in quoted]
@@ -66,10 +69,12 @@ def draw_fig5(series: pd.DataFrame, nf: Summary, paper: PaperValues, env: str) -
         "linestyle": "--",
         "linewidth": 0.8,
     }
-    handles[f"NF, paper ({paper.fig5_environment})"] = da_ax.axhline(
+    handles[f"{nf_l}, paper ({paper.fig5_environment})"] = da_ax.axhline(
         paper.fig5_nf.mean, color=PAPER_COLOUR, linestyle=":", linewidth=1.2
     )
-    (handles[f"DA, paper ({paper.fig5_environment})"],) = da_ax.plot(paper_x, paper_da, **hollow)
+    (handles[f"{get_planner(DA).label}, paper ({paper.fig5_environment})"],) = da_ax.plot(
+        paper_x, paper_da, **hollow
+    )
     rx.plot(paper_x, paper_da / paper.fig5_nf.mean, **hollow)
     for a in (da_ax, ig_ax, rx):
         a.set_xticks(range(len(values)))
@@ -97,9 +102,9 @@ def _nf_line(ax: Axes, mean: float, std: float, width: int) -> Any:
     ax.set_xlim(-0.5, width - 0.5)
     if not math.isfinite(mean):
         return None
-    line = ax.axhline(mean, color=COLOURS["nf"], linewidth=1.5)
+    line = ax.axhline(mean, color=COLOURS[NF], linewidth=1.5)
     if math.isfinite(std):
-        ax.axhspan(mean - std, mean + std, color=COLOURS["nf"], alpha=0.12)
+        ax.axhspan(mean - std, mean + std, color=COLOURS[NF], alpha=0.12)
     return line
 
 

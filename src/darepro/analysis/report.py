@@ -28,7 +28,9 @@ from darepro.analysis.paper import PaperValues
 from darepro.analysis.series import c_p_series, lambda_series, nf_reference
 from darepro.analysis.table_text import c_p_label, markdown, mean_std, num
 from darepro.errors import DareproError
+from darepro.experiments import DA, IG, NF
 from darepro.results import read_result
+from darepro.sim.planners import get_planner
 from darepro.world.mapfile import read_segments
 
 FIGURES = {
@@ -139,20 +141,20 @@ def _table_section(root: Path, base: Path, name: str, paper: PaperValues) -> lis
 def _paper_deltas(paper: PaperValues) -> list[str]:
     """Where the paper's per-start Δ differs from the difference of its means by > 0.5 m."""
     out = []
-    for planner in ("da", "ig"):
+    for planner in (DA, IG):
         for env in paper.table1_environments:
             d, m, nf = (
                 paper.table1_delta(planner, env),
                 paper.table1(planner, env),
-                paper.table1("nf", env),
+                paper.table1(NF, env),
             )
             if d is None or m is None or nf is None:
                 continue
             diff = m.mean - nf.mean
             if abs(diff - d.mean) > 0.5:
                 out.append(
-                    f"Table I {planner.upper()} {env}: Δ NF {d.mean:+.1f} m, but the means differ "
-                    f"by {diff:+.1f} m (lines {m.line}, {nf.line}, {d.line})."
+                    f"Table I {_label(planner)} {env}: Δ {_label(NF)} {d.mean:+.1f} m, but the "
+                    f"means differ by {diff:+.1f} m (lines {m.line}, {nf.line}, {d.line})."
                 )
     return out
 
@@ -251,13 +253,20 @@ def _fig4_peaks(run: Run) -> list[str]:
             str(len(curves)),
             str(bad),
             num(peaks.get(m.planner, float("nan")), 0),
-            num(peaks.get(m.planner, float("nan")) / peaks["da"], 2) if "da" in peaks else "—",
+            num(peaks.get(m.planner, float("nan")) / peaks[DA], 2) if DA in peaks else "—",
         ]
         for m, curves, bad in runs
     ]
     st = run.paper.statement("frontier_debt")
     table = markdown(
-        ["method", "runs", "unfinished (left out)", "peak mean f(d) (cells)", "ratio to DA"], rows
+        [
+            "method",
+            "runs",
+            "unfinished (left out)",
+            "peak mean f(d) (cells)",
+            f"ratio to {_label(DA)}",
+        ],
+        rows,
     )
     return [
         f"Peak of the mean frontier-size curve in {run.cfg.fig4_env}. The paper (line "
@@ -275,8 +284,8 @@ def _fig5_points(run: Run) -> list[str]:
     nf = nf_reference(run.frame, run.cfg, run.cfg.fig5_env)
     rows = []
     for c_p in sorted(set(s["c_p"])):
-        da = s[(s["c_p"] == c_p) & (s["planner"] == "da")].iloc[0]
-        ig = s[(s["c_p"] == c_p) & (s["planner"] == "ig")].iloc[0]
+        da = s[(s["c_p"] == c_p) & (s["planner"] == DA)].iloc[0]
+        ig = s[(s["c_p"] == c_p) & (s["planner"] == IG)].iloc[0]
         rows.append(
             [
                 c_p_label(c_p),
@@ -290,16 +299,17 @@ def _fig5_points(run: Run) -> list[str]:
             ]
         )
     pnf = run.paper.fig5_nf
+    da_l, ig_l, nf_l = _label(DA), _label(IG), _label(NF)
     table = markdown(
         [
             "c_p (cells)",
-            "DA ours (m)",
-            "ratio NF",
-            f"DA paper, {run.paper.fig5_environment} (m)",
-            "ratio NF paper",
-            "IG ours (m)",
-            "ratio NF",
-            "n (DA, IG)",
+            f"{da_l} ours (m)",
+            f"ratio {nf_l}",
+            f"{da_l} paper, {run.paper.fig5_environment} (m)",
+            f"ratio {nf_l} paper",
+            f"{ig_l} ours (m)",
+            f"ratio {nf_l}",
+            f"n ({da_l}, {ig_l})",
         ],
         rows,
     )
@@ -311,6 +321,11 @@ def _fig5_points(run: Run) -> list[str]:
         table,
         "",
     ]
+
+
+def _label(planner: str) -> str:
+    """Return the planner's label in tables (its spec's ``label``: ``DA``)."""
+    return get_planner(planner).label
 
 
 def _setting(value: float) -> str:

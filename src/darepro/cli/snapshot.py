@@ -11,6 +11,7 @@ import numpy as np
 from darepro.cli.episode import resolve_start
 from darepro.config import load_episode_config
 from darepro.errors import ConfigError
+from darepro.experiments import DA
 from darepro.sim.episode import Episode
 from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.distance_advantage import advantage_field
@@ -42,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the episode to the snapshot step and write the state."""
     if args.step < 0:
         raise ConfigError(f"--step: {args.step} is out of range; expected >= 0")
-    config = load_episode_config(args.config, seed=args.seed, planner={"name": "da"})
+    config = load_episode_config(args.config, seed=args.seed, planner={"name": DA})
     world = load_world(args.map, config)
     start, _ = resolve_start(world, args.map, args.start, None)
     episode = Episode(world, start, config)

@@ -101,7 +101,7 @@ def check_planner(
     spec = _spec_of(planner)
     plan = spec.bind(params)
     base = config if config is not None else EpisodeConfig()
-    base = dataclasses.replace(base, max_steps=max_steps, planner=PlannerConfig("nf"))
+    base = dataclasses.replace(base, max_steps=max_steps, planner=PlannerConfig())
     from darepro.sim.episode import Episode
 
     for map_name, (walls, xy) in contract_maps().items():
@@ -170,9 +170,13 @@ def _checked(
     return wrapped
 
 
+DEFAULT_PLANNER = PlannerConfig().name
+"""The planner of an episode config that names none (``darepro.config.PlannerConfig``)."""
+
+
 def run_episode(
     map: str | World,
-    planner: str | Callable[..., Any] = "nf",
+    planner: str | Callable[..., Any] = DEFAULT_PLANNER,
     start: int | tuple[float, float] = 0,
     seed: int = 0,
     config: EpisodeConfig | str | None = None,

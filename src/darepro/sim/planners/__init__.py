@@ -39,7 +39,7 @@ import inspect
 import math
 import pkgutil
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
@@ -213,8 +213,29 @@ class PlannerSpec:
         The ``cp`` part appears only for a planner that uses predictions.
         """
         p = self.plain_params(params)
+        parts = self._variant_parts(p)
+        if self.predicts(p):
+            parts.append(f"cp{fmt(c_p)}")
+        return "_".join(parts) or "base"
+
+    def variant_params(self, params: Any, exclude: Collection[str] = ()) -> str:
+        """Name the parameters of a variant as :meth:`variant` does, without ``c_p``.
+
+        Fields in ``exclude`` are left out (an episode table has columns of their own for
+        ``gain`` and ``lambda_m``); ``""`` when nothing is left.
+
+        >>> get_planner("tsp").variant_params(None)
+        'elkai'
+        >>> get_planner("ig").variant_params(None, exclude=("gain", "lambda_m"))
+        ''
+        """
+        return "_".join(self._variant_parts(self.plain_params(params), exclude))
+
+    def _variant_parts(self, p: Mapping[str, Any], exclude: Collection[str] = ()) -> list[str]:
         parts = []
         for prefix, name in self.path_params or ():
+            if name in exclude:
+                continue
             value = p[name]
             text = (
                 fmt(value)
@@ -227,9 +248,7 @@ class PlannerSpec:
                     "into a result path (no '_' or '/')"
                 )
             parts.append(f"{prefix}{text}")
-        if self.predicts(p):
-            parts.append(f"cp{fmt(c_p)}")
-        return "_".join(parts) or "base"
+        return parts
 
     def parse_variant(self, variant: str) -> tuple[dict[str, Any], float]:
         """Invert :meth:`variant`: return (parameters as plain data, ``c_p``).
