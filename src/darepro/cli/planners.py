@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
-from darepro.sim.planners import get_planner, planner_names
+from darepro.sim.planners import planner_infos
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,12 +14,15 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """List planners, one per line, with their parameters and defaults."""
-    for name in planner_names():
-        spec = get_planner(name)
-        params = ""
-        if spec.params_type is not None:
-            fields = dataclasses.fields(spec.params_type)
-            params = " (" + ", ".join(f"{f.name}={f.default!r}" for f in fields) + ")"
-        print(f"{name:6s} {spec.summary}{params}")
+    """List planners: name, label and description, then parameters and predictions.
+
+    Built-in planners are described from their source, so listing them imports no numba
+    kernel (:func:`darepro.sim.planners.planner_infos`).
+    """
+    for info in planner_infos():
+        print(f"{info.name:8s} {info.label:9s} {info.summary}")
+        if info.params:
+            params = ", ".join(f"{k}={v!r}" for k, v in info.params)
+            print(f"{'':8s} parameters: {params}")
+        print(f"{'':8s} predictions: {info.predictions}")
     return 0

@@ -42,16 +42,31 @@ import re
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from darepro.config import EpisodeConfig, PlannerConfig, from_mapping, to_mapping
 from darepro.errors import ConfigError, UnknownNameError
-from darepro.sim.planners.base import (
-    Decision,
-    PlannerContractError,
-    PlanningContext,
-    check_decision,
-)
+from darepro.sim.planners._listing import PlannerInfo
+
+if TYPE_CHECKING:
+    from darepro.sim.planners.base import (
+        Decision,
+        PlannerContractError,
+        PlanningContext,
+        check_decision,
+    )
+
+_FROM_BASE = frozenset({"Decision", "PlannerContractError", "PlanningContext", "check_decision"})
+
+
+def __getattr__(name: str) -> Any:
+    # The planner contract (NumPy) is imported when first used, not to list planners.
+    if name in _FROM_BASE:
+        from darepro.sim.planners import base
+
+        return getattr(base, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -61,6 +76,7 @@ __all__ = [
     "PlanningContext",
     "check_decision",
     "get_planner",
+    "planner_infos",
     "planner_names",
     "planner_params_type",
     "register_planner",
@@ -438,6 +454,24 @@ def planner_names(entry_points: bool = True) -> list[str]:
 def planner_specs() -> list[PlannerSpec]:
     """Return the spec of every known planner (entry points loaded), sorted by name."""
     return [get_planner(n) for n in planner_names()]
+
+
+def planner_infos() -> list[PlannerInfo]:
+    """Describe every known planner (``darepro planners``), sorted by name.
+
+    Built-in planners not imported yet are read from their source
+    (:mod:`darepro.sim.planners._listing`), so listing them imports no numba kernel;
+    entry points are loaded (their modules imported) and described from their specs.
+    """
+    from darepro.sim.planners._listing import builtin_infos, info_of_spec
+
+    infos = {i.name: i for i in builtin_infos(list(__path__), _SHARED_MODULES)}
+    for name, spec in list(_REGISTRY.items()):
+        infos.setdefault(name, info_of_spec(spec))
+    for name in _entry_points():
+        if name not in infos and _load_entry_point(name):
+            infos[name] = info_of_spec(_REGISTRY[name])
+    return [infos[n] for n in sorted(infos)]
 
 
 def resolve_planner_config(config: EpisodeConfig, where: str = "config") -> EpisodeConfig:

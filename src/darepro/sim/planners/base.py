@@ -19,10 +19,10 @@ from numpy.typing import NDArray
 from darepro.config import EpisodeConfig
 from darepro.errors import DareproError
 from darepro.grid import FREE, GridFrame
-from darepro.sim.paths import PathSearch, SearchResult
-from darepro.sim.robot_map import RobotMap
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # annotations only: importing this module imports no numba kernel
+    from darepro.sim.paths import PathSearch, SearchResult
+    from darepro.sim.robot_map import RobotMap
     from darepro.sim.services import EpisodeServices
 
 
