@@ -114,6 +114,50 @@ def test_two_settings_of_a_plugin_planner_are_two_rows_of_the_episode_table(tmp_
     assert method_of(PlannerEntry("tsp")).label == "TSP"  # the defaults go unsaid
 
 
+def readme_example(section: str, language: str) -> str:
+    """Return the first ``language`` code block of the README's ``section``."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    body = text.split(f"\n## {section}\n", 1)[1]
+    return body.split(f"```{language}\n", 1)[1].split("```", 1)[0]
+
+
+def test_the_readme_example_planner_runs_as_written(tmp_path):
+    # The "Add a planner" file, saved as my_planner.py, used as the README says:
+    # --planner my_planner:farthest_frontier, check-planner, darepro.run_episode.
+    source = readme_example("Add a planner", "python")
+    assert len(source.splitlines()) <= 15
+    (tmp_path / "my_planner.py").write_text(source)
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    cli = [sys.executable, "-m", "darepro.cli"]
+    ref = "my_planner:farthest_frontier"
+    ok = subprocess.run([*cli, "check-planner", ref], env=env, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    out = tmp_path / "ep"
+    run = subprocess.run(
+        [*cli, "episode", "--map", "maps/maze.csv", "--planner", ref, "--start", "0"]
+        + ["--max-steps", "150", "--out", str(out), "--quiet"],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert run.returncode == 0, run.stderr
+    assert f'"name": "{ref}"' in (out / "result.json").read_text()
+    # The README's run_episode line, on the maze and with a step budget (the office episode
+    # it names would take minutes); importing the module registers the name "farthest".
+    call = readme_example("Add a planner", "python\nimport darepro").strip()
+    assert call.startswith('res = darepro.run_episode("maps/office.csv", "farthest"')
+    call = call.replace("maps/office.csv", "maps/maze.csv").replace(
+        "config=None", "config=darepro.EpisodeConfig(max_steps=150)"
+    )
+    code = f"import my_planner\nimport darepro\n{call}\nprint(res.steps, res.d_T_m > 0)"
+    api = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, cwd=ROOT
+    )
+    assert api.returncode == 0, api.stderr
+    assert api.stdout.split() == ["150", "True"]
+
+
 @pytest.mark.pipeline
 def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
     env = install(tmp_path / "site")
