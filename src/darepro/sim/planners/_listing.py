@@ -5,8 +5,8 @@ a second before the first line could be printed. Its :class:`~darepro.sim.planne
 is written in its source, though, as the literal arguments of its ``register_planner``
 call: this module reads them from the source (:mod:`ast`), without running it. It reads
 the name, the label, the function's docstring (first line), the parameter dataclass's
-fields and defaults (through module constants, a base class, and ``from
-darepro.sim.planners.X import ...`` of another built-in module) and ``uses_predictions``
+fields and defaults (through module constants, a base class, and ``from darepro.X import
+...`` of another module of the package, read the same way) and ``uses_predictions``
 (a literal, or a function of the parameters: its docstring's first line).
 
 Whatever it cannot read that way (a value computed by a call, a name it cannot follow) it
@@ -141,12 +141,12 @@ class _Module:
         return _Module(name)
 
     def lookup(self, name: str) -> tuple[_Module, ast.AST]:
-        """Return the module and node that define ``name`` (following built-in imports)."""
+        """Return the module and node that define ``name`` (following imports from darepro)."""
         if name in self.defs:
             return self, self.defs[name]
         if name in self.imported:
             module, attr = self.imported[name]
-            if module.startswith(PACKAGE + "."):
+            if module.startswith("darepro."):
                 return _Module.of(module).lookup(attr)
         raise _Unreadable(f"{self.name}.{name}")
 
