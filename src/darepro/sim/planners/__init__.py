@@ -39,19 +39,34 @@ import inspect
 import math
 import pkgutil
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from darepro.config import EpisodeConfig, PlannerConfig, from_mapping, to_mapping
 from darepro.errors import ConfigError, UnknownNameError
-from darepro.sim.planners.base import (
-    Decision,
-    PlannerContractError,
-    PlanningContext,
-    check_decision,
-)
+from darepro.sim.planners._listing import PlannerInfo
+
+if TYPE_CHECKING:
+    from darepro.sim.planners.base import (
+        Decision,
+        PlannerContractError,
+        PlanningContext,
+        check_decision,
+    )
+
+_FROM_BASE = frozenset({"Decision", "PlannerContractError", "PlanningContext", "check_decision"})
+
+
+def __getattr__(name: str) -> Any:
+    # The planner contract (NumPy) is imported when first used, not to list planners.
+    if name in _FROM_BASE:
+        from darepro.sim.planners import base
+
+        return getattr(base, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -61,6 +76,7 @@ __all__ = [
     "PlanningContext",
     "check_decision",
     "get_planner",
+    "planner_infos",
     "planner_names",
     "planner_params_type",
     "register_planner",
@@ -213,8 +229,29 @@ class PlannerSpec:
         The ``cp`` part appears only for a planner that uses predictions.
         """
         p = self.plain_params(params)
+        parts = self._variant_parts(p)
+        if self.predicts(p):
+            parts.append(f"cp{fmt(c_p)}")
+        return "_".join(parts) or "base"
+
+    def variant_params(self, params: Any, exclude: Collection[str] = ()) -> str:
+        """Name the parameters of a variant as :meth:`variant` does, without ``c_p``.
+
+        Fields in ``exclude`` are left out (an episode table has columns of their own for
+        ``gain`` and ``lambda_m``); ``""`` when nothing is left.
+
+        >>> get_planner("tsp").variant_params(None)
+        'elkai'
+        >>> get_planner("ig").variant_params(None, exclude=("gain", "lambda_m"))
+        ''
+        """
+        return "_".join(self._variant_parts(self.plain_params(params), exclude))
+
+    def _variant_parts(self, p: Mapping[str, Any], exclude: Collection[str] = ()) -> list[str]:
         parts = []
         for prefix, name in self.path_params or ():
+            if name in exclude:
+                continue
             value = p[name]
             text = (
                 fmt(value)
@@ -227,9 +264,7 @@ class PlannerSpec:
                     "into a result path (no '_' or '/')"
                 )
             parts.append(f"{prefix}{text}")
-        if self.predicts(p):
-            parts.append(f"cp{fmt(c_p)}")
-        return "_".join(parts) or "base"
+        return parts
 
     def parse_variant(self, variant: str) -> tuple[dict[str, Any], float]:
         """Invert :meth:`variant`: return (parameters as plain data, ``c_p``).
@@ -419,6 +454,24 @@ def planner_names(entry_points: bool = True) -> list[str]:
 def planner_specs() -> list[PlannerSpec]:
     """Return the spec of every known planner (entry points loaded), sorted by name."""
     return [get_planner(n) for n in planner_names()]
+
+
+def planner_infos() -> list[PlannerInfo]:
+    """Describe every known planner (``darepro planners``), sorted by name.
+
+    Built-in planners not imported yet are read from their source
+    (:mod:`darepro.sim.planners._listing`), so listing them imports no numba kernel;
+    entry points are loaded (their modules imported) and described from their specs.
+    """
+    from darepro.sim.planners._listing import builtin_infos, info_of_spec
+
+    infos = {i.name: i for i in builtin_infos(list(__path__), _SHARED_MODULES)}
+    for name, spec in list(_REGISTRY.items()):
+        infos.setdefault(name, info_of_spec(spec))
+    for name in _entry_points():
+        if name not in infos and _load_entry_point(name):
+            infos[name] = info_of_spec(_REGISTRY[name])
+    return [infos[n] for n in sorted(infos)]
 
 
 def resolve_planner_config(config: EpisodeConfig, where: str = "config") -> EpisodeConfig:
