@@ -95,3 +95,42 @@ def test_local_penalty_update_equals_full_recompute(seed):
         g[r0:r1, c0:c1] = rng.choice([FREE, OCCUPIED], size=(r1 - r0, c1 - c0))
         update_penalty(pen, g, (r0, r1, c0, c1), 8)
         assert np.array_equal(pen, wall_penalty(clearance(g, 8), 8))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_search_settles_exactly_as_the_plain_reference(seed):
+    # The compiled search (an indexed heap) against heapq with lazy deletion: the same
+    # settle order, predecessors, step counts and penalties, with every stopping rule.
+    from darepro.reference import dijkstra_reference
+
+    rng = np.random.default_rng(300 + seed)
+    g = _random_grid(rng, shape=(35, 45), p_free=0.8)
+    pen = wall_penalty(clearance(g, 8), 8)
+    free = np.argwhere(g == FREE)
+    src = tuple(int(v) for v in free[rng.integers(len(free))])
+    stop = (g == FREE) & (rng.random(g.shape) < 0.03)
+    conn = 4 if seed % 2 else 8
+    kwargs = [
+        {},
+        {"stop": stop, "stop_after": 3},
+        {"max_length": 12.5},
+        {"region": (src[0] - 9, src[0] + 11, src[1] - 12, src[1] + 8)},
+    ][seed % 4]
+    ps = PathSearch(g.shape)
+    ps.search(tuple(int(v) for v in free[0]), g == FREE, pen)  # stale work arrays
+    res = ps.search(
+        src,
+        g == FREE,
+        pen,
+        targets=kwargs.get("stop"),
+        stop_after=kwargs.get("stop_after", 0),
+        max_length=kwargs.get("max_length", math.inf),
+        region=kwargs.get("region"),
+        connectivity=conn,
+    )
+    order, labels = dijkstra_reference(g == FREE, pen, src, connectivity=conn, **kwargs)
+    assert len(order) > 20
+    assert res.settled.tolist() == order
+    s = res.settled
+    got = np.stack([res.n_orth[s], res.n_diag[s], res.penalty[s], res.pred[s]], axis=1)
+    assert got.tolist() == [list(labels[u]) for u in order]

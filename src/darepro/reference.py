@@ -3,12 +3,13 @@
 Each function computes the same thing as a kernel, the slow and obvious way, with shapely
 geometry or scikit-image: rasterisation by box-segment intersection, the lidar by clipping
 walls to each beam's sector polygon, free-cell certification by intersecting each cell with
-each sector, and path lengths by scikit-image's minimum-cost path. They are far too slow for
-episodes and are not used by them.
+each sector, path lengths by scikit-image's minimum-cost path, the robot's path search by
+Python's heapq. They are far too slow for episodes and are not used by them.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
@@ -17,7 +18,7 @@ import shapely.ops
 from numpy.typing import NDArray
 from skimage.graph import MCP_Geometric
 
-from darepro.grid import FREE, OCCUPIED, GridFrame
+from darepro.grid import FREE, NEIGHBOURS_8, OCCUPIED, GridFrame
 from darepro.sim.lidar import Scan
 from darepro.sim.mapping import GROW_M, HIT_EPS_M, SLACK_M, Footprint, patch_radius
 from darepro.world.truth import TOUCH_EPS_M
@@ -159,6 +160,70 @@ def path_lengths_reference(
     mcp = MCP_Geometric(costs, fully_connected=True)
     dist, _ = mcp.find_costs([source])
     return np.asarray(dist)
+
+
+def dijkstra_reference(
+    passable: NDArray[np.bool_],
+    penalty: NDArray[np.int64],
+    source: tuple[int, int],
+    stop: NDArray[np.bool_] | None = None,
+    stop_after: int = 0,
+    max_length: float = math.inf,
+    region: tuple[int, int, int, int] | None = None,
+    connectivity: int = 8,
+) -> tuple[list[int], dict[int, tuple[int, int, int, int]]]:
+    """Run the robot's path search (:mod:`darepro.sim.paths`) with Python's ``heapq``.
+
+    Labels ``(n_orth + sqrt(2) n_diag, penalty, flat index)`` are pushed on every
+    improvement and stale ones skipped when popped; cells settle in increasing label order,
+    neighbours relaxed in the order of :data:`~darepro.grid.NEIGHBOURS_8`.
+
+    Returns
+    -------
+    settled : list of int
+        Flat indices in settle order.
+    labels : dict
+        For each settled cell, ``(n_orth, n_diag, penalty, predecessor)``.
+
+    """
+    h, w = passable.shape
+    r0, r1, c0, c1 = region if region is not None else (0, h, 0, w)
+    r0, r1, c0, c1 = max(r0, 0), min(r1, h), max(c0, 0), min(c1, w)
+    src = source[0] * w + source[1]
+    label: dict[int, tuple[int, int, int, int]] = {src: (0, 0, 0, src)}
+    heap = [(0.0, 0, src)]
+    done: set[int] = set()
+    settled: list[int] = []
+    found = 0
+    while heap:
+        d, p, u = heapq.heappop(heap)
+        a, b, pu, _ = label[u]
+        if u in done or d != a + math.sqrt(2.0) * b or p != pu:
+            continue
+        if d > max_length:
+            break
+        done.add(u)
+        settled.append(u)
+        if stop is not None and stop.ravel()[u]:
+            found += 1
+            if 0 < stop_after <= found:
+                break
+        ur, uc = divmod(u, w)
+        for k, (dr, dc) in enumerate(NEIGHBOURS_8[:connectivity].tolist()):
+            vr, vc = ur + dr, uc + dc
+            v = vr * w + vc
+            if not (r0 <= vr < r1 and c0 <= vc < c1) or not passable[vr, vc] or v in done:
+                continue
+            na, nb = (a, b + 1) if k >= 4 else (a + 1, b)
+            dv, pv = na + math.sqrt(2.0) * nb, pu + int(penalty[vr, vc])
+            if v in label:
+                oa, ob, op, _ = label[v]
+                old = oa + math.sqrt(2.0) * ob
+                if not (dv < old or (dv == old and pv < op)):
+                    continue
+            label[v] = (na, nb, pv, u)
+            heapq.heappush(heap, (dv, pv, v))
+    return settled, {u: label[u] for u in settled}
 
 
 def naive_footprint_reference(

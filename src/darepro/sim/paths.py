@@ -246,13 +246,11 @@ class PathSearch:
         self._seen = np.zeros(n, dtype=np.int64)
         self._done = np.zeros(n, dtype=np.int64)
         self._settled = np.zeros(n, dtype=np.int64)
-        self._grow_heap(n + 16)
+        # Indexed binary heap: each unsettled cell at most once, its key lowered in place.
+        self._dist = np.zeros(n, dtype=np.float64)
+        self._heap = np.zeros(n, dtype=np.int64)
+        self._pos = np.zeros(n, dtype=np.int64)
         self._stamp = 0
-
-    def _grow_heap(self, cap: int) -> None:
-        self._hk1 = np.zeros(cap, dtype=np.float64)
-        self._hk2 = np.zeros(cap, dtype=np.int64)
-        self._hk3 = np.zeros(cap, dtype=np.int64)
 
     def search(
         self,
@@ -302,37 +300,33 @@ class PathSearch:
         tgt = targets.ravel() if targets is not None else np.zeros(0, dtype=np.bool_)
         stop = stop_mask.ravel() if stop_mask is not None else tgt
         src = source[0] * w + source[1]
-        while True:
-            self._stamp += 1
-            n_settled = _dijkstra_kernel(
-                passable.ravel(),
-                penalty.ravel(),
-                stop,
-                w,
-                max(r0, 0),
-                min(r1, h),
-                max(c0, 0),
-                min(c1, w),
-                src,
-                stop_after,
-                max_length,
-                self._stamp,
-                self._n_orth,
-                self._n_diag,
-                self._pen,
-                self._pred,
-                self._seen,
-                self._done,
-                self._settled,
-                self._hk1,
-                self._hk2,
-                self._hk3,
-                NEIGHBOURS_8,
-                8 if connectivity == 8 else 4,
-            )
-            if n_settled >= 0:
-                break
-            self._grow_heap(2 * len(self._hk1))
+        self._stamp += 1
+        n_settled = _dijkstra_kernel(
+            passable.ravel(),
+            penalty.ravel(),
+            stop,
+            w,
+            max(r0, 0),
+            min(r1, h),
+            max(c0, 0),
+            min(c1, w),
+            src,
+            stop_after,
+            max_length,
+            self._stamp,
+            self._n_orth,
+            self._n_diag,
+            self._pen,
+            self._pred,
+            self._seen,
+            self._done,
+            self._settled,
+            self._dist,
+            self._heap,
+            self._pos,
+            NEIGHBOURS_8,
+            8 if connectivity == 8 else 4,
+        )
         settled = self._settled[:n_settled].copy()
         found = settled[tgt[settled]] if targets is not None else np.zeros(0, dtype=np.int64)
         return SearchResult(
@@ -349,68 +343,19 @@ class PathSearch:
 
 
 @numba.njit(cache=True, inline="always")
-def _less(a1: float, a2: int, a3: int, b1: float, b2: int, b3: int) -> bool:  # pragma: no cover
-    if a1 != b1:
-        return a1 < b1
-    if a2 != b2:
-        return a2 < b2
-    return a3 < b3
-
-
-@numba.njit(cache=True)
-def _heap_push(
-    hk1: NDArray[np.float64],
-    hk2: NDArray[np.int64],
-    hk3: NDArray[np.int64],
-    size: int,
-    k1: float,
-    k2: int,
-    k3: int,
-) -> int:  # pragma: no cover - compiled
-    i = size
-    hk1[i] = k1
-    hk2[i] = k2
-    hk3[i] = k3
-    while i > 0:
-        p = (i - 1) >> 1
-        if _less(hk1[i], hk2[i], hk3[i], hk1[p], hk2[p], hk3[p]):
-            hk1[i], hk1[p] = hk1[p], hk1[i]
-            hk2[i], hk2[p] = hk2[p], hk2[i]
-            hk3[i], hk3[p] = hk3[p], hk3[i]
-            i = p
-        else:
-            break
-    return size + 1
-
-
-@numba.njit(cache=True)
-def _heap_pop(
-    hk1: NDArray[np.float64], hk2: NDArray[np.int64], hk3: NDArray[np.int64], size: int
-) -> int:  # pragma: no cover - compiled
-    """Remove the root (caller reads it first); return the new size."""
-    size -= 1
-    hk1[0] = hk1[size]
-    hk2[0] = hk2[size]
-    hk3[0] = hk3[size]
-    i = 0
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        m = left
-        right = left + 1
-        if right < size and _less(
-            hk1[right], hk2[right], hk3[right], hk1[left], hk2[left], hk3[left]
-        ):
-            m = right
-        if _less(hk1[m], hk2[m], hk3[m], hk1[i], hk2[i], hk3[i]):
-            hk1[i], hk1[m] = hk1[m], hk1[i]
-            hk2[i], hk2[m] = hk2[m], hk2[i]
-            hk3[i], hk3[m] = hk3[m], hk3[i]
-            i = m
-        else:
-            break
-    return size
+def _before(
+    dist: NDArray[np.float64], pen: NDArray[np.int64], a: int, b: int
+) -> bool:  # pragma: no cover - compiled
+    """Whether cell ``a``'s label comes before cell ``b``'s: (length, penalty, index)."""
+    da = dist[a]
+    db = dist[b]
+    if da != db:
+        return da < db
+    pa = pen[a]
+    pb = pen[b]
+    if pa != pb:
+        return pa < pb
+    return a < b
 
 
 @numba.njit(cache=True)
@@ -434,36 +379,54 @@ def _dijkstra_kernel(
     seen: NDArray[np.int64],
     done: NDArray[np.int64],
     settled: NDArray[np.int64],
-    hk1: NDArray[np.float64],
-    hk2: NDArray[np.int64],
-    hk3: NDArray[np.int64],
+    dist: NDArray[np.float64],
+    heap: NDArray[np.int64],
+    pos: NDArray[np.int64],
     nbr: NDArray[np.int64],
     n_nbr: int,
 ) -> int:  # pragma: no cover - compiled
-    """Return the number of settled cells, or -1 if the heap ran out of room."""
+    """Return the number of settled cells.
+
+    The queue is a binary heap of cells, each at most once, ordered by the label
+    ``(dist, pen, index)``; an improved label moves its cell up in place (decrease-key).
+    Labels are unique (the index), so cells settle in exactly increasing label order, the
+    order :func:`darepro.reference.dijkstra_reference` defines.
+    """
     sqrt2 = math.sqrt(2.0)
-    cap = hk1.shape[0]
     use_stop = stop.shape[0] > 0
     n_orth[src] = 0
     n_diag[src] = 0
     pen[src] = 0
     pred[src] = src
     seen[src] = stamp
-    size = _heap_push(hk1, hk2, hk3, 0, 0.0, 0, src)
+    dist[src] = 0.0
+    heap[0] = src
+    pos[src] = 0
+    size = 1
     n_settled = 0
     n_found = 0
     while size > 0:
-        d = hk1[0]
-        p = hk2[0]
-        u = hk3[0]
-        size = _heap_pop(hk1, hk2, hk3, size)
-        if done[u] == stamp:
-            continue
-        # Stale entry: a better label was pushed later.
-        du = n_orth[u] + sqrt2 * n_diag[u]
-        if d != du or p != pen[u]:
-            continue
-        if d > max_length:
+        u = heap[0]
+        size -= 1
+        if size > 0:  # move the last cell to the root and sift it down
+            x = heap[size]
+            i = 0
+            while True:
+                m = 2 * i + 1
+                if m >= size:
+                    break
+                if m + 1 < size and _before(dist, pen, heap[m + 1], heap[m]):
+                    m += 1
+                y = heap[m]
+                if not _before(dist, pen, y, x):
+                    break
+                heap[i] = y
+                pos[y] = i
+                i = m
+            heap[i] = x
+            pos[x] = i
+        du = dist[u]
+        if du > max_length:
             break
         done[u] = stamp
         settled[n_settled] = u
@@ -474,6 +437,9 @@ def _dijkstra_kernel(
                 break
         ur = u // w
         uc = u - ur * w
+        au = n_orth[u]
+        bu = n_diag[u]
+        pu = pen[u]
         for k in range(n_nbr):
             vr = ur + nbr[k, 0]
             vc = uc + nbr[k, 1]
@@ -483,20 +449,32 @@ def _dijkstra_kernel(
             if not passable[v] or done[v] == stamp:
                 continue
             diag = k >= 4
-            a = n_orth[u] + (0 if diag else 1)
-            b = n_diag[u] + (1 if diag else 0)
+            a = au + (0 if diag else 1)
+            b = bu + (1 if diag else 0)
             dv = a + sqrt2 * b
-            pv = pen[u] + penalty[v]
+            pv = pu + penalty[v]
             if seen[v] == stamp:
-                old = n_orth[v] + sqrt2 * n_diag[v]
+                old = dist[v]
                 if not (dv < old or (dv == old and pv < pen[v])):
                     continue
-            if size >= cap:
-                return -1
-            seen[v] = stamp
+                i = pos[v]
+            else:
+                seen[v] = stamp
+                i = size
+                size += 1
             n_orth[v] = a
             n_diag[v] = b
             pen[v] = pv
             pred[v] = u
-            size = _heap_push(hk1, hk2, hk3, size, dv, pv, v)
+            dist[v] = dv
+            while i > 0:  # sift up: the label only decreased
+                q = (i - 1) >> 1
+                y = heap[q]
+                if not _before(dist, pen, v, y):
+                    break
+                heap[i] = y
+                pos[y] = i
+                i = q
+            heap[i] = v
+            pos[v] = i
     return n_settled
