@@ -137,3 +137,42 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
         assert np.all(bound >= exact - 1e-9 * (1 + exact))
         all_y = (b[:, None] + y).sum(axis=1)
         assert np.all(bound <= all_y + 1e-9 * (1 + all_y))
+
+
+def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit():
+    """The compiled loop against the plain one on office plans: same winner, same bounds."""
+    from darepro.sim.distances import WindowGraph
+    from darepro.sim.planners.distance_advantage import (
+        _argmax_distance_advantage,
+        branch_and_bound_plain,
+    )
+    from darepro.sim.planners.local import passable_window
+    from darepro.world.starts import start_cells
+
+    cfg = EpisodeConfig(planner=PlannerConfig("da"), max_steps=700)
+    w = load_world("maps/office.csv", cfg)
+    start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[1])
+    ep = Episode(w, start, cfg)
+    width = w.frame.shape[1]
+    checked = 0
+    for rec in ep.run():
+        if rec.decision is None or rec.step % 7:
+            continue
+        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        view = local_view(ctx)
+        win = view.window
+        graph = WindowGraph(passable_window(view))
+        reach, total, n = graph.distances((rec.cell[0] - win.r0, rec.cell[1] - win.c0))
+        cw = view.to_window(view.candidates, width)
+        if len(cw) < 2:
+            continue
+        in_r = np.isfinite(reach[cw[:, 0], cw[:, 1]])
+        cw, d_s = cw[in_r], view.candidate_d[in_r]
+        upper = total / n + reach[cw[:, 0], cw[:, 1]]
+        got = _argmax_distance_advantage(graph, cw, d_s, upper, reach)
+        want = branch_and_bound_plain(graph, cw, d_s, upper, reach)
+        assert got[0] == want[0]
+        assert np.array_equal(got[1], want[1])
+        assert np.array_equal(got[2], want[2], equal_nan=True)
+        checked += 1
+    assert checked >= 20

@@ -13,6 +13,7 @@ from darepro.sim.gain import (
     FootprintCache,
     bits_of_patch,
     naive_footprint,
+    occluders_of,
     pack_rows,
     ray_table,
     tree_gains,
@@ -103,6 +104,40 @@ def test_naive_cache_equals_fresh_casts_while_occluders_change():
             assert np.array_equal(
                 got[k], naive_footprint(occ, (v // width, v % width), cache.radius, 360, 0.4, 18.0)
             )
+
+
+def test_naive_cache_reads_only_the_region_around_its_nodes():
+    """Occluders given over the nodes' region only (as the planner does): the same footprints."""
+    w, _ = world_of("pillared_hall")
+    cache = FootprintCache(w, w.frame, 0.4, SensorConfig(n_rays=360), capacity=8)
+    p, (h, width) = cache.radius, w.frame.shape
+    rng = np.random.default_rng(5)
+    occ = np.zeros(w.frame.shape, bool)
+    cells = np.flatnonzero(w.interior.ravel())
+    for _ in range(15):
+        occ |= rng.random(occ.shape) < 0.01
+        occ &= rng.random(occ.shape) > 0.05
+        nodes = rng.choice(cells[: len(cells) // 3], size=30, replace=False)
+        rr, cc = nodes // width, nodes % width
+        r0, r1 = max(0, rr.min() - p), min(h, rr.max() + p + 1)
+        c0, c1 = max(0, cc.min() - p), min(width, cc.max() + p + 1)
+        assert (r1 - r0) * (c1 - c0) < occ.size
+        got = cache.naive(nodes, occ[r0:r1, c0:c1].copy(), (int(r0), int(c0)))
+        for k, v in enumerate(nodes.tolist()):
+            assert np.array_equal(
+                got[k], naive_footprint(occ, (v // width, v % width), p, 360, 0.4, 18.0)
+            )
+
+
+def test_occluders_over_a_box_are_the_full_grid_s_cut():
+    rng = np.random.default_rng(1)
+    grid = rng.integers(0, 3, size=(50, 60)).astype(np.uint8)
+    window = (10, 35, 20, 50)
+    pred = rng.integers(0, 3, size=(25, 30)).astype(np.uint8)
+    full = occluders_of(grid, pred, window)
+    for box in [(0, 50, 0, 60), (5, 20, 0, 25), (30, 50, 45, 60), (0, 8, 0, 60)]:
+        r0, r1, c0, c1 = box
+        assert np.array_equal(occluders_of(grid, pred, window, box), full[r0:r1, c0:c1])
 
 
 def test_true_footprints_in_batch_equal_the_episode_scan_and_mapping():

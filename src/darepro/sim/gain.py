@@ -94,8 +94,9 @@ def naive_footprint(
     t = ray_table(n_rays, theta0, max_range_cells, p)
     stops = np.zeros(n_rays, dtype=np.uint8)
     out = np.zeros(2 * p + 1, dtype=np.uint64)
-    _walk_all(occluders, cell[0], cell[1], t.dr, t.dc, t.length, stops)
-    _union(t.prefix, stops, out)
+    h, w = occluders.shape
+    _walk_all(occluders, 0, 0, h, w, cell[0], cell[1], t.dr, t.dc, t.length, stops)
+    _union(t.prefix, t.row_lo, t.row_hi, stops, out)
     return out
 
 
@@ -119,6 +120,9 @@ class RayTable:
         CSR offsets, per patch cell, into ``cell_ray`` and ``cell_index``.
     cell_ray, cell_index : ndarray of shape (E,), int64
         The rays crossing each patch cell, and where along them it lies.
+    row_lo, row_hi : ndarray of shape (n_rays,), int64
+        Patch rows ``row_lo .. row_hi - 1`` hold every cell of ray ``k`` (and the centre):
+        its prefixes' other row words are zero.
 
     """
 
@@ -129,6 +133,8 @@ class RayTable:
     cell_start: NDArray[np.int64]
     cell_ray: NDArray[np.int64]
     cell_index: NDArray[np.int64]
+    row_lo: NDArray[np.int64]
+    row_hi: NDArray[np.int64]
 
 
 @functools.lru_cache(maxsize=8)
@@ -155,11 +161,24 @@ def ray_table(n_rays: int, theta0: float, max_range_cells: float, p: int) -> Ray
     order = np.lexsort((ms, ks, cells))
     counts = np.bincount(cells, minlength=size * size)
     cell_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    rows_used = prefix[:, -1, :] != 0  # the full ray's rows (the centre row included)
+    row_lo = np.argmax(rows_used, axis=1).astype(np.int64)
+    row_hi = (size - np.argmax(rows_used[:, ::-1], axis=1)).astype(np.int64)
     table = RayTable(
-        dr, dc, length, prefix, cell_start, ks[order].astype(np.int64), ms[order].astype(np.int64)
+        dr,
+        dc,
+        length,
+        prefix,
+        cell_start,
+        ks[order].astype(np.int64),
+        ms[order].astype(np.int64),
+        row_lo,
+        row_hi,
     )
     for arr in (dr, dc, length, prefix, cell_start, table.cell_ray, table.cell_index):
         arr.setflags(write=False)
+    row_lo.setflags(write=False)
+    row_hi.setflags(write=False)
     return table
 
 
@@ -206,6 +225,10 @@ def _ray_offsets(
 @numba.njit(cache=True)
 def _walk(
     occ: NDArray[np.bool_],
+    or0: int,
+    oc0: int,
+    h: int,
+    w: int,
     r: int,
     c: int,
     dr: NDArray[np.int64],
@@ -215,16 +238,17 @@ def _walk(
 ) -> int:  # pragma: no cover - compiled
     """Walk one ray from index ``j``; return how many of its cells it crosses.
 
-    The ray stops after the first occupied cell, or before the first cell outside the grid.
+    The ray stops after the first occupied cell, or before the first cell outside the
+    ``(h, w)`` grid. ``occ`` holds the grid's rows ``or0 ..`` and columns ``oc0 ..``; it
+    must cover every grid cell within the patch around ``(r, c)``.
     """
-    h, w = occ.shape
     while j < length:
         rr = r + dr[j]
         cc = c + dc[j]
         if rr < 0 or cc < 0 or rr >= h or cc >= w:
             return j
         j += 1
-        if occ[rr, cc]:
+        if occ[rr - or0, cc - oc0]:
             return j
     return j
 
@@ -232,6 +256,10 @@ def _walk(
 @numba.njit(cache=True)
 def _walk_all(
     occ: NDArray[np.bool_],
+    or0: int,
+    oc0: int,
+    h: int,
+    w: int,
     r: int,
     c: int,
     dr: NDArray[np.int64],
@@ -240,20 +268,27 @@ def _walk_all(
     stops: NDArray[np.uint8],
 ) -> None:  # pragma: no cover - compiled
     for k in range(dr.shape[0]):
-        stops[k] = _walk(occ, r, c, dr[k], dc[k], length[k], 0)
+        stops[k] = _walk(occ, or0, oc0, h, w, r, c, dr[k], dc[k], length[k], 0)
 
 
 @numba.njit(cache=True)
 def _union(
-    prefix: NDArray[np.uint64], stops: NDArray[np.uint8], out: NDArray[np.uint64]
+    prefix: NDArray[np.uint64],
+    row_lo: NDArray[np.int64],
+    row_hi: NDArray[np.int64],
+    stops: NDArray[np.uint8],
+    out: NDArray[np.uint64],
 ) -> None:  # pragma: no cover
-    """OR the crossed cells of every ray (its prefix up to its stop) into ``out``."""
+    """OR the crossed cells of every ray (its prefix up to its stop) into ``out``.
+
+    Only the rows a ray can touch are read (its prefixes are zero elsewhere).
+    """
     size = out.shape[0]
     for q in range(size):
         out[q] = np.uint64(0)
     for k in range(stops.shape[0]):
         pk = prefix[k, stops[k]]
-        for q in range(size):
+        for q in range(row_lo[k], row_hi[k]):
             out[q] |= pk[q]
 
 
@@ -286,14 +321,19 @@ def _patch_bits(
 @numba.njit(cache=True)
 def _gather_naive(
     nodes: NDArray[np.int64],
+    h: int,
     w: int,
     occ: NDArray[np.bool_],
+    or0: int,
+    oc0: int,
     occ_bits: NDArray[np.uint64],
     p: int,
     dr: NDArray[np.int64],
     dc: NDArray[np.int64],
     length: NDArray[np.int64],
     prefix: NDArray[np.uint64],
+    row_lo: NDArray[np.int64],
+    row_hi: NDArray[np.int64],
     cell_start: NDArray[np.int64],
     cell_ray: NDArray[np.int64],
     cell_index: NDArray[np.int64],
@@ -309,8 +349,11 @@ def _gather_naive(
     A cached viewpoint keeps how far each ray got. Only the rays that cross a cell whose
     occluder state changed are walked again, from the first such cell on (a ray's
     traversal only reads the cells it crosses); the footprint is then the union of the
-    rays' prefixes. Returns (slots used, rays walked), or (-1 - slots used, rays walked)
-    when the store filled up (grow it and call again).
+    rays' prefixes, or, when no changed ray got shorter, the old footprint OR the changed
+    rays' new prefixes (a longer prefix holds the shorter one). ``occ`` and ``occ_bits``
+    hold the grid's rows ``or0 ..`` and columns ``oc0 ..``, every cell within ``p`` of a
+    node. Returns (slots used, rays walked), or (-1 - slots used, rays walked) when the
+    store filled up (grow it and call again).
     """
     size = 2 * p + 1
     n_rays = dr.shape[0]
@@ -323,7 +366,7 @@ def _gather_naive(
         v = nodes[i]
         r = v // w
         c = v - r * w
-        _patch_bits(occ_bits, r, c, p, tmp)
+        _patch_bits(occ_bits, r - or0, c - oc0, p, tmp)
         slot = slot_of[v]
         if slot < 0:
             if n_slots >= fp_store.shape[0]:
@@ -331,9 +374,9 @@ def _gather_naive(
             slot = n_slots
             n_slots += 1
             slot_of[v] = slot
-            _walk_all(occ, r, c, dr, dc, length, stop_store[slot])
+            _walk_all(occ, or0, oc0, h, w, r, c, dr, dc, length, stop_store[slot])
             walked += n_rays
-            _union(prefix, stop_store[slot], fp_store[slot])
+            _union(prefix, row_lo, row_hi, stop_store[slot], fp_store[slot])
         else:
             changed = False
             for q in range(size):
@@ -352,12 +395,22 @@ def _gather_naive(
                             first[k] = m
                             changed = True
             if changed:
+                shorter = False
                 for k in range(n_rays):
                     if first[k] >= 0:
-                        stop_store[slot, k] = _walk(occ, r, c, dr[k], dc[k], length[k], first[k])
+                        old = stop_store[slot, k]
+                        new = _walk(occ, or0, oc0, h, w, r, c, dr[k], dc[k], length[k], first[k])
+                        stop_store[slot, k] = new
                         walked += 1
                         first[k] = -1
-                _union(prefix, stop_store[slot], fp_store[slot])
+                        if new < old:
+                            shorter = True
+                        else:
+                            pk = prefix[k, new]
+                            for q in range(row_lo[k], row_hi[k]):
+                                fp_store[slot, q] |= pk[q]
+                if shorter:
+                    _union(prefix, row_lo, row_hi, stop_store[slot], fp_store[slot])
         for q in range(size):
             occ_store[slot, q] = tmp[q]
             out[i, q] = fp_store[slot, q]
@@ -563,23 +616,38 @@ class FootprintCache:
             _gather_true(nodes, self._slot_of, self._fp, out)
         return out
 
-    def naive(self, nodes: NDArray[np.int64], occluders: NDArray[np.bool_]) -> NDArray[np.uint64]:
-        """Footprints of rays cast from cells ``nodes`` over the full-grid ``occluders``."""
+    def naive(
+        self,
+        nodes: NDArray[np.int64],
+        occluders: NDArray[np.bool_],
+        origin: tuple[int, int] = (0, 0),
+    ) -> NDArray[np.uint64]:
+        """Footprints of rays cast from cells ``nodes`` (flat indices of the full grid).
+
+        ``occluders`` is the full grid's occluder mask, or the part of it from row and
+        column ``origin`` on that holds every cell within :attr:`radius` of the nodes.
+        """
         out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
         rng = self.sensor.max_range_m / self.frame.cell_size
         t = ray_table(self.sensor.n_rays, self.theta0, rng, self.radius)
         occ_bits = pack_rows(occluders)
+        h, w = self.frame.shape
         while True:
             n, walked = _gather_naive(
                 nodes,
-                self.frame.shape[1],
+                h,
+                w,
                 occluders,
+                origin[0],
+                origin[1],
                 occ_bits,
                 self.radius,
                 t.dr,
                 t.dc,
                 t.length,
                 t.prefix,
+                t.row_lo,
+                t.row_hi,
                 t.cell_start,
                 t.cell_ray,
                 t.cell_index,
@@ -616,12 +684,21 @@ def occluders_of(
     grid: NDArray[np.uint8],
     predicted: NDArray[np.uint8] | None,
     window: tuple[int, int, int, int] | None,
+    box: tuple[int, int, int, int] | None = None,
 ) -> NDArray[np.bool_]:
-    """Occupied cells of the robot's map, with predicted occupied cells of the window added."""
-    occ = grid == OCCUPIED
+    """Occupied cells of the robot's map, with predicted occupied cells of the window added.
+
+    Over the whole grid, or over ``box = (r0, r1, c0, c1)`` only (half-open bounds).
+    """
+    b0, b1, d0, d1 = box if box is not None else (0, grid.shape[0], 0, grid.shape[1])
+    occ = grid[b0:b1, d0:d1] == OCCUPIED
     if predicted is not None and window is not None:
         r0, r1, c0, c1 = window
-        occ[r0:r1, c0:c1] |= predicted == OCCUPIED
+        i0, i1, j0, j1 = max(r0, b0), min(r1, b1), max(c0, d0), min(c1, d1)
+        if i0 < i1 and j0 < j1:
+            occ[i0 - b0 : i1 - b0, j0 - d0 : j1 - d0] |= (
+                predicted[i0 - r0 : i1 - r0, j0 - c0 : j1 - c0] == OCCUPIED
+            )
     return occ
 
 

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.sim.distances import WindowGraph, distance_field
+from darepro.sim.distances import WindowGraph, _bucket_kernel, distance_field
 from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.planners.local import (
@@ -99,6 +99,51 @@ def _argmax_distance_advantage(
     upper: NDArray[np.float64],
     reach: NDArray[np.float64],
 ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
+    """Branch and bound for the best advantage (see :func:`branch_and_bound_plain`).
+
+    On a plain window graph the whole loop runs compiled (:func:`_branch_and_bound_kernel`),
+    with the same float operations in the same order, so the same result to the bit; the
+    whole-grid graph of ``prediction_extent = "all"`` runs the plain loop.
+    """
+    if type(graph) is not WindowGraph:
+        return branch_and_bound_plain(graph, cells, d_robot, upper, reach)
+    k = len(cells)
+    in_r = np.isfinite(reach)
+    x = reach[in_r]
+    a = reach[cells[:, 0], cells[:, 1]]
+    pw = graph._width
+    r_idx = (np.flatnonzero(in_r.ravel()) // reach.shape[1] + 1) * pw
+    r_idx += np.flatnonzero(in_r.ravel()) % reach.shape[1] + 1
+    cells_p = (cells[:, 0] + 1) * pw + cells[:, 1] + 1
+    farness = np.full(k, np.nan)
+    evaluated = np.zeros(k, dtype=np.bool_)
+    dist = np.empty(graph._passable.shape[0], dtype=np.float64)
+    best = _branch_and_bound_kernel(
+        graph._passable,
+        graph._ortho,
+        graph._diag,
+        graph._buckets,
+        dist,
+        cells_p.astype(np.int64),
+        np.ascontiguousarray(d_robot, dtype=np.float64),
+        np.ascontiguousarray(upper, dtype=np.float64),
+        a,
+        x,
+        r_idx.astype(np.int64),
+        _BOUND_SLACK,
+        farness,
+        evaluated,
+    )
+    return int(best), evaluated, farness
+
+
+def branch_and_bound_plain(
+    graph: WindowGraph,
+    cells: NDArray[np.int64],
+    d_robot: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    reach: NDArray[np.float64],
+) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
     """Branch and bound over candidate frontiers (window cells) for the best advantage.
 
     Two upper bounds of ``far(t_j)`` are kept for every candidate, both from the triangle
@@ -164,6 +209,74 @@ def _argmax_distance_advantage(
         single = far + b
         upper = np.minimum(upper, np.minimum(single, pair) + _BOUND_SLACK * (1.0 + far))
     return best, evaluated, farness
+
+
+@numba.njit(cache=True)
+def _branch_and_bound_kernel(
+    passable: NDArray[np.bool_],
+    ortho: NDArray[np.int64],
+    diag: NDArray[np.int64],
+    buckets: NDArray[np.int64],
+    dist: NDArray[np.float64],
+    cells_p: NDArray[np.int64],
+    d_robot: NDArray[np.float64],
+    upper0: NDArray[np.float64],
+    a: NDArray[np.float64],
+    x: NDArray[np.float64],
+    r_idx: NDArray[np.int64],
+    slack: float,
+    farness: NDArray[np.float64],
+    evaluated: NDArray[np.bool_],
+) -> int:  # pragma: no cover - compiled
+    """:func:`branch_and_bound_plain` on a padded window graph; return the best index.
+
+    ``cells_p`` and ``r_idx``: padded flat indices of the candidates and of the cells of R
+    (row-major, the order of ``reach[in_r]``); ``a`` and ``x``: the robot's distances to
+    them. Fills ``farness`` and ``evaluated``.
+    """
+    k = cells_p.shape[0]
+    n = x.shape[0]
+    upper = np.empty(k, dtype=np.float64)
+    for j in range(k):
+        upper[j] = upper0[j] + slack * (1.0 + abs(upper0[j]))
+    b = np.empty(k, dtype=np.float64)
+    y = np.empty(n, dtype=np.float64)
+    pair = np.empty(k, dtype=np.float64)
+    best = -1
+    best_score = -math.inf
+    while True:
+        i = -1
+        bi = -math.inf
+        for j in range(k):  # first maximum of the bounds of unevaluated candidates
+            if not evaluated[j]:
+                v = upper[j] - d_robot[j]
+                if i < 0 or v > bi:
+                    i = j
+                    bi = v
+        if i < 0 or bi == -math.inf:
+            break
+        if best >= 0 and (bi < best_score or (bi == best_score and i > best)):
+            break
+        dist[:] = math.inf
+        total, count = _bucket_kernel(passable, cells_p[i], dist, buckets, ortho, diag)
+        far = total / count
+        farness[i] = far
+        evaluated[i] = True
+        score = far - d_robot[i]
+        if score > best_score or (score == best_score and i < best):
+            best = i
+            best_score = score
+        for j in range(k):
+            b[j] = dist[cells_p[j]]
+        for q in range(n):
+            y[q] = dist[r_idx[q]]
+        _pair_bound_kernel(x, y, a, b, 128, pair)
+        c = slack * (1.0 + far)
+        for j in range(k):
+            t = min(far + b[j], pair[j] / n) + c
+            if t < upper[j]:
+                upper[j] = t
+    return best
 
 
 def _pair_bound(

@@ -281,8 +281,9 @@ def gains_along_paths(
     if params.gain == "true":
         fps[used] = cache.true(nodes[used])
     else:
-        occ = occluders_of(m.grid, view.predicted_grid, view.window.bounds)
-        fps[used] = cache.naive(nodes[used], occ)
+        # Rays from the nodes stay within p cells of them: the region is all they read.
+        occ = occluders_of(m.grid, view.predicted_grid, view.window.bounds, (r0, r1, c0, c1))
+        fps[used] = cache.naive(nodes[used], occ, (r0, c0))
     out = tree_gains(
         parent, depth, is_goal, use, rr - r0, cc - c0, fps, unknown, params.path_stride
     )
