@@ -4,11 +4,14 @@ Usage::
 
     python benchmarks/bench_episodes.py                      # office-scale synthetic map, NF
     python benchmarks/bench_episodes.py --map maps/office.csv --planners nf,da,ig --starts 3
+    python benchmarks/bench_episodes.py --map maps/office.csv --planners ig:gain=true
 
-Prints one Markdown table row per (planner, start) and a summary per planner. Each episode
-runs in a process forked from this one (after the kernels are compiled), one after another
-on one core, so that its peak memory can be read; ratios between rows of one run are
-meaningful even on a shared, noisy machine, absolute times less so.
+A planner is a name, optionally followed by ``:key=value`` parameters. Prints one Markdown
+table row per (planner, start) and a summary per planner. Each episode runs in a process
+forked from this one (after the kernels are compiled), one after another on one core, so
+that its peak memory can be read; ratios between rows of one run are meaningful even on a
+shared, noisy machine, absolute times less so. The CPU column is the episode process's own
+CPU time, which other processes on the machine inflate less than the wall time.
 """
 
 from __future__ import annotations
@@ -33,22 +36,86 @@ from synthetic import room_grid
 
 
 def run_one(world, start, cfg):
-    """Run one episode; return its result, per-plan times (s) and wall time (s)."""
+    """Run one episode; return its result, per-plan times (s), wall and CPU time (s)."""
     ep = Episode(world, start, cfg)
     plan_s = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for rec in ep.run():
         if rec.decision is not None:
             plan_s.append(rec.planning_s)
-    wall = time.perf_counter() - t0
-    return ep.result, np.array(plan_s), wall
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return ep.result, np.array(plan_s), wall, cpu
+
+
+# Where an episode's time goes: (label, module file suffix, function name), cumulative time.
+PROFILE_PARTS = (
+    ("sensing: lidar scan", "sim/lidar.py", "scan"),
+    ("mapping: integrate the footprint", "sim/mapping.py", "integrate"),
+    ("mapping: frontier update", "sim/frontiers.py", "update_frontiers"),
+    ("mapping: wall penalty update", "sim/paths.py", "update_penalty"),
+    ("planning: robot path search (Dijkstra kernel)", "sim/paths.py", "_dijkstra_kernel"),
+    ("planning: predictions", "sim/predictions.py", "predict"),
+    ("planning: DA distance fields outside the B&B kernel", "sim/distances.py", "distances"),
+    (
+        "planning: DA branch and bound (kernel)",
+        "planners/distance_advantage.py",
+        "_branch_and_bound_kernel",
+    ),
+    ("planning: IG tree of paths", "sim/gain.py", "tree_of_paths"),
+    ("planning: IG naive footprints", "sim/gain.py", "_gather_naive"),
+    ("planning: IG true footprints", "sim/gain.py", "true"),
+    ("planning: IG union along the tree", "sim/gain.py", "_tree_gain_kernel"),
+    ("planning: decision check", "planners/base.py", "check_decision"),
+)
+
+
+def profile_one(world, start, cfg):
+    """Run one episode under cProfile; return [(label, seconds)], plans and the wall time."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    prof.enable()
+    res, _, wall, _ = run_one(world, start, cfg)
+    prof.disable()
+    stats = pstats.Stats(prof).stats  # type: ignore[attr-defined]
+    parts = []
+    for label, suffix, func in PROFILE_PARTS:
+        cum = sum(v[3] for (f, _, name), v in stats.items() if f.endswith(suffix) and name == func)
+        parts.append((label, cum))
+    t = res.timings_s
+    parts.append(
+        (
+            "planning: everything else",
+            t["planning"] - sum(c for lab, c in parts if lab.startswith("planning")),
+        )
+    )
+    return parts, res.plans, t, wall
+
+
+def _profile_child(conn, world, start, cfg):
+    conn.send(profile_one(world, start, cfg))
+    conn.close()
 
 
 def _child(conn, world, start, cfg):
-    res, plan_s, wall = run_one(world, start, cfg)
+    res, plan_s, wall, cpu = run_one(world, start, cfg)
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    conn.send((res, plan_s, wall, peak_mb))
+    conn.send((res, plan_s, wall, cpu, peak_mb))
     conn.close()
+
+
+def planner_config(token: str) -> PlannerConfig:
+    """``ig:gain=true:lambda_m=2`` -> PlannerConfig("ig", {"gain": "true", "lambda_m": 2.0})."""
+    name, *pairs = token.split(":")
+    params: dict[str, object] = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        try:
+            params[key] = float(value)
+        except ValueError:
+            params[key] = value
+    return PlannerConfig(name, params)
 
 
 def run_forked(world, start, cfg):
@@ -67,6 +134,9 @@ def main() -> None:
     ap.add_argument("--map", type=Path, help="map file (default: synthetic 156 x 64 m room grid)")
     ap.add_argument("--planners", default="nf", help="comma-separated planner names")
     ap.add_argument("--starts", type=int, default=3, help="number of start locations")
+    ap.add_argument(
+        "--profile", action="store_true", help="instead: where the time of start 0 goes, by phase"
+    )
     args = ap.parse_args()
 
     cfg0 = EpisodeConfig()
@@ -88,25 +158,29 @@ def main() -> None:
     for _ in warm.run():
         pass
 
+    if args.profile:
+        print_profile(world, (int(starts[0][0]), int(starts[0][1])), args.planners)
+        return
     print()
     print(
-        "| planner | start | d_T (m) | steps | plans | episode (s) | steps/s | sensing (us/step) "
-        "| mapping (us/step) | planning (ms/plan) median | p95 | peak RSS (MB) |"
+        "| planner | start | d_T (m) | steps | plans | episode (s) | CPU (s) | steps/s "
+        "| sensing (us/step) | mapping (us/step) | planning (ms/plan) median | p95 "
+        "| peak RSS (MB) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     summary = {}
     for planner in args.planners.split(","):
-        cfg = EpisodeConfig(planner=PlannerConfig(planner))
+        cfg = EpisodeConfig(planner=planner_config(planner))
         rows = []
         for k in range(args.starts):
             start = (int(starts[k][0]), int(starts[k][1]))
-            res, plan_s, wall, peak_mb = run_forked(world, start, cfg)
+            res, plan_s, wall, cpu, peak_mb = run_forked(world, start, cfg)
             t = res.timings_s
             n = max(res.steps, 1)
-            rows.append(wall)
+            rows.append((wall, cpu))
             print(
                 f"| {planner} | {k} | {res.d_T_m:.1f} | {res.steps} | {res.plans} | {wall:.2f} "
-                f"| {res.steps / wall:.0f} | {1e6 * t['sensing'] / n:.0f} "
+                f"| {cpu:.2f} | {res.steps / wall:.0f} | {1e6 * t['sensing'] / n:.0f} "
                 f"| {1e6 * t['mapping'] / n:.0f} "
                 f"| {1e3 * np.median(plan_s):.3f} | {1e3 * np.percentile(plan_s, 95):.3f} "
                 f"| {peak_mb:.0f} |",
@@ -115,8 +189,39 @@ def main() -> None:
         summary[planner] = rows
     print()
     for planner, rows in summary.items():
-        print(f"{planner}: mean episode {np.mean(rows):.2f} s over {len(rows)} starts")
+        walls, cpus = np.array(rows).T
+        print(
+            f"{planner}: episode wall mean {walls.mean():.2f} s, median {np.median(walls):.2f} s; "
+            f"CPU mean {cpus.mean():.2f} s, median {np.median(cpus):.2f} s; {len(rows)} starts"
+        )
     print("peak RSS: of the process running the episode (numba, NumPy and the world included)")
+
+
+def print_profile(world, start, planners: str) -> None:
+    """Print, per planner, the share of the episode each phase takes (cProfile, start 0)."""
+    ctx = multiprocessing.get_context("fork")
+    for planner in planners.split(","):
+        parent, child = ctx.Pipe()
+        cfg = EpisodeConfig(planner=planner_config(planner))
+        proc = ctx.Process(target=_profile_child, args=(child, world, start, cfg))
+        proc.start()
+        parts, plans, t, wall = parent.recv()
+        proc.join()
+        total = t["total"]
+        print(f"\n{planner}: {plans} plans, episode {wall:.2f} s under cProfile")
+        print("| phase | s | share | per plan (ms) |")
+        print("|---|---|---|---|")
+        for label, sec in [
+            ("sensing (all)", t["sensing"]),
+            ("mapping (all)", t["mapping"]),
+            ("planning (all)", t["planning"]),
+            *parts,
+        ]:
+            if sec > 0.0005 * total:
+                print(
+                    f"| {label} | {sec:.2f} | {100 * sec / total:.1f}% "
+                    f"| {1e3 * sec / max(plans, 1):.3f} |"
+                )
 
 
 if __name__ == "__main__":

@@ -113,3 +113,43 @@ def test_step_budget_ends_a_runaway_episode():
     assert res.termination == "budget_exhausted"
     assert res.steps == 10
     assert res.known_interior_fraction < 0.99
+
+
+def test_compiled_decision_check_passes_only_what_the_contract_passes():
+    """The episode's fast check says valid only where check_decision passes; else it runs."""
+    import dataclasses
+
+    from darepro.sim.episode import _plainly_valid
+    from darepro.sim.planners import PlannerContractError, PlanningContext, check_decision
+
+    w, start = world_of("l_room_with_door")
+    cfg = EpisodeConfig(max_steps=60)
+    ep = Episode(w, start, cfg)
+    seen = 0
+    for rec in ep.run():
+        d = rec.decision
+        if d is None or len(d.path) < 3:
+            continue
+        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, ep.config, ep.services, rec.step)
+        assert _plainly_valid(d, ctx)
+        check_decision(d, ctx, "nf")
+        p = d.path
+        blocked = np.argwhere(rec.robot_map.grid != FREE)[0]
+        bad = [
+            p[1:],  # does not start at the robot
+            p[:-1],  # does not end at the goal
+            np.concatenate([p[:1], p[2:]]),  # skips a cell
+            np.concatenate([p[:1], blocked[None], p[1:]]),  # not known free, not connected
+            p[:1],  # too short
+            p.astype(np.int32),  # another dtype: left to check_decision
+        ]
+        for path in bad:
+            bad_d = dataclasses.replace(d, path=path)
+            assert not _plainly_valid(bad_d, ctx)
+            if path.dtype == np.int64:
+                with pytest.raises(PlannerContractError):
+                    check_decision(bad_d, ctx, "nf")
+        not_frontier = dataclasses.replace(d, goal=tuple(int(v) for v in p[-2]), path=p[:-1])
+        assert not _plainly_valid(not_frontier, ctx)
+        seen += 1
+    assert seen >= 3

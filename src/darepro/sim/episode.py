@@ -21,6 +21,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -248,7 +249,7 @@ class Episode:
             t0 = time.perf_counter()
             ctx = PlanningContext(at, robot_map, frame, cfg, self.services, steps)
             decision = self._plan(ctx)
-            if decision is not None:
+            if decision is not None and not _plainly_valid(decision, ctx):
                 check_decision(decision, ctx, self.planner_name)
             dt = time.perf_counter() - t0
             timings["planning"] += dt
@@ -348,6 +349,66 @@ class Episode:
             )
             / float(np.count_nonzero(interior)),
         )
+
+
+def _plainly_valid(decision: Decision, ctx: PlanningContext) -> bool:
+    """Whether a decision passes :func:`check_decision` on its strictest branch, compiled.
+
+    True only if the goal is a frontier and the path an int64 ``(K >= 2, 2)`` array from the
+    robot to the goal with 8-connected (4-connected under that protocol) steps on known
+    free cells: then :func:`check_decision` would pass. Otherwise it runs and decides.
+    """
+    path = decision.path
+    if not isinstance(path, np.ndarray) or path.dtype != np.int64 or path.ndim != 2:
+        return False
+    if path.shape[1] != 2 or path.shape[0] < 2:
+        return False
+    m = ctx.robot_map
+    return bool(
+        _path_check_kernel(
+            path,
+            m.grid,
+            m.frontier,
+            int(ctx.robot[0]),
+            int(ctx.robot[1]),
+            int(decision.goal[0]),
+            int(decision.goal[1]),
+            ctx.config.protocol.connectivity == 4,
+        )
+    )
+
+
+@numba.njit(cache=True)
+def _path_check_kernel(
+    path: NDArray[np.int64],
+    grid: NDArray[np.uint8],
+    frontier: NDArray[np.bool_],
+    r: int,
+    c: int,
+    gr: int,
+    gc: int,
+    four: bool,
+) -> bool:  # pragma: no cover - compiled
+    h, w = grid.shape
+    k = path.shape[0]
+    if path[0, 0] != r or path[0, 1] != c or path[k - 1, 0] != gr or path[k - 1, 1] != gc:
+        return False
+    if not (0 <= gr < h and 0 <= gc < w) or not frontier[gr, gc]:
+        return False
+    for i in range(k):
+        pr = path[i, 0]
+        pc = path[i, 1]
+        if pr < 0 or pr >= h or pc < 0 or pc >= w:
+            return False
+        if i == 0:
+            continue
+        if grid[pr, pc] != FREE:
+            return False
+        dr = abs(pr - path[i - 1, 0])
+        dc = abs(pc - path[i - 1, 1])
+        if max(dr, dc) != 1 or (four and dr + dc != 1):
+            return False
+    return True
 
 
 def _source_cell(
