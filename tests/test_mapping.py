@@ -103,3 +103,20 @@ def test_known_cells_never_change():
         == UNKNOWN
     )
     assert np.array_equal(full.patch[unknown], part.patch[unknown])
+
+
+def test_compiled_integrate_equals_the_numpy_masks():
+    """The compiled integration against the plain masks, patches overhanging the grid too."""
+    from darepro.sim.mapping import Footprint, integrate_plain
+
+    rng = np.random.default_rng(11)
+    a = rng.choice([UNKNOWN, FREE, OCCUPIED], size=(40, 50), p=[0.7, 0.2, 0.1]).astype(np.uint8)
+    b = a.copy()
+    for row0, col0 in [(5, 7), (-6, -4), (30, 41), (-3, 20), (38, -10)]:
+        patch = rng.choice([UNKNOWN, FREE, OCCUPIED], size=(15, 15)).astype(np.uint8)
+        got = integrate(a, Footprint(patch, row0, col0))
+        want = integrate_plain(b, Footprint(patch, row0, col0))
+        assert np.array_equal(a, b)
+        for x, y in zip(got, want, strict=True):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+    assert integrate(a, Footprint(patch, 100, 100))[0].shape == (0, 2)

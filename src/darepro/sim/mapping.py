@@ -219,9 +219,21 @@ def integrate(
     Returns
     -------
     new_free, new_occupied : ndarray of shape (K, 2), int64
-        Cells ``(row, col)`` that turned free and occupied.
+        Cells ``(row, col)`` that turned free and occupied, in row-major order.
 
     """
+    p = np.ascontiguousarray(fp.patch, dtype=np.uint8)
+    n = p.shape[0] * p.shape[1]
+    free = np.empty((n, 2), dtype=np.int64)
+    occ = np.empty((n, 2), dtype=np.int64)
+    n_free, n_occ = _integrate_kernel(grid, p, fp.row0, fp.col0, free, occ)
+    return free[:n_free].copy(), occ[:n_occ].copy()
+
+
+def integrate_plain(
+    grid: NDArray[np.uint8], fp: Footprint
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`integrate` with NumPy masks (the reference of its compiled loop, for tests)."""
     h, w = grid.shape
     p = fp.patch
     r0, c0 = max(fp.row0, 0), max(fp.col0, 0)
@@ -238,6 +250,40 @@ def integrate(
     sub[new_occ] = OCCUPIED
     offset = np.array([r0, c0], dtype=np.int64)
     return np.argwhere(new_free) + offset, np.argwhere(new_occ) + offset
+
+
+@numba.njit(cache=True)
+def _integrate_kernel(
+    grid: NDArray[np.uint8],
+    patch: NDArray[np.uint8],
+    row0: int,
+    col0: int,
+    free: NDArray[np.int64],
+    occ: NDArray[np.int64],
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    h, w = grid.shape
+    n_free = 0
+    n_occ = 0
+    for i in range(patch.shape[0]):
+        r = row0 + i
+        if r < 0 or r >= h:
+            continue
+        for j in range(patch.shape[1]):
+            c = col0 + j
+            if c < 0 or c >= w or grid[r, c] != UNKNOWN:
+                continue
+            v = patch[i, j]
+            if v == FREE:
+                grid[r, c] = FREE
+                free[n_free, 0] = r
+                free[n_free, 1] = c
+                n_free += 1
+            elif v == OCCUPIED:
+                grid[r, c] = OCCUPIED
+                occ[n_occ, 0] = r
+                occ[n_occ, 1] = c
+                n_occ += 1
+    return n_free, n_occ
 
 
 @numba.njit(cache=True)
