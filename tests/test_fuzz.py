@@ -18,7 +18,10 @@ from pathlib import Path
 import pytest
 
 WORKER = Path(__file__).parent / "fuzz_cases.py"
-MEMORY_CAP = 2 * 1024**3
+# Address space, not memory: the imports (NumPy, SciPy, numba's LLVM, Rerun) and their
+# threads' malloc arenas reserve about 2.1 GiB of it before the first case (VmPeak of one
+# clean case, measured on 2026-12-16), so 3 GiB leaves about 1 GiB for what a case allocates.
+MEMORY_CAP = 3 * 1024**3
 TIME_CAP_S = 20.0
 CI_CASES = 200
 MANY_CASES = 2000
