@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,7 @@ from darepro.analysis.ablation import (
 )
 from darepro.cli.episode import apply_sets
 from darepro.config import EpisodeConfig, PlannerConfig, load_episode_config
+from darepro.errors import DareproError
 from darepro.sim.planners import planner_params_type, resolve_planner_config
 
 PUBLIC = Path(__file__).resolve().parents[1] / "protocols" / "public_code.yaml"
@@ -125,6 +128,28 @@ def test_ablation_table_on_synthetic_runs(tmp_path):
     assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.pdf").exists()
     sec = report_section(t, "fig.png")
     assert "moves NF's d_T the most from the paper protocol: **mapping**" in sec
+
+
+def test_a_partial_ablation_reports_missing_runs_as_not_run(tmp_path):
+    """With allow_missing, a run lacking one start is left out whole; the rest is kept."""
+    _fake_runs(tmp_path, "maze", 2)
+    with pytest.raises(DareproError, match="cannot read the ablation episode"):
+        shutil.rmtree(tmp_path / "maze" / "da" / "mapping" / "s1")
+        ablation_table(tmp_path, "maze", 2, samples=50)
+    t = ablation_table(tmp_path, "maze", 2, samples=50, allow_missing=True)
+    row = t[t["row"] == "paper+mapping"].set_index("planner")
+    assert row.loc["da", "n"] == 0 and math.isnan(row.loc["da", "mean_m"])
+    assert row.loc["nf", "n"] == 2 and row.loc["nf", "delta_m"] == pytest.approx(50.0, abs=3)
+    assert row["claims"].isna().all() and math.isnan(row.loc["nf", "peak_ratio_nf_da"])
+    # the other rows are whole, and judged
+    assert t[t["row"] == "paper"]["claims"].tolist() == [True] * 3
+    md = table_markdown(t)
+    line = next(x for x in md.splitlines() if x.startswith("| paper+mapping |"))
+    assert line.count("not run") == 2  # DA's cell and the claims column
+    sec = report_section(t, "fig.png")
+    assert "19 of 19 rows pass; 1 rows lack a planner (not run)" in sec
+    ablation_figure(t, tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").stat().st_size > 0
 
 
 def test_ablation_cli_writes_its_outputs(tmp_path):

@@ -242,10 +242,19 @@ def jobs(envs: Sequence[str]) -> list[tuple[str, str, str]]:
 # The table
 
 
-def _read_runs(root: Path, env: str, planner: str, sig: str, starts: int) -> pd.DataFrame:
+def _read_runs(
+    root: Path, env: str, planner: str, sig: str, starts: int, allow_missing: bool = False
+) -> pd.DataFrame:
+    """Read the run's episodes, one line per start; empty if ``allow_missing`` and one is absent.
+
+    A run counts only whole: with a start missing, its other starts are left out as well,
+    so that every difference in the table stays paired over the same start locations.
+    """
     recs = []
     for k in range(starts):
         path = root / env / planner / sig / f"s{k}" / "result.json"
+        if allow_missing and not path.exists():
+            return pd.DataFrame(columns=["start", "d_T_m", "finished", "start_cell", "result"])
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
@@ -276,8 +285,14 @@ def ablation_table(
     starts: int,
     samples: int = 10000,
     seed: int = 0,
+    allow_missing: bool = False,
 ) -> pd.DataFrame:
     """Return the ablation table of one environment, one line per (row, planner).
+
+    With ``allow_missing``, a run (row, planner) with an episode missing is reported as not
+    run (``n`` = 0, no statistics; ``claims`` and ``peak_ratio_nf_da`` empty on rows that
+    lack NF, DA or IG) instead of raising; that is for a partial ablation, e.g. one stopped
+    part way or run with ``snakemake --keep-going``.
 
     Columns: ``row``, ``switch``, ``departs_from``, ``planner``, ``n``, ``unfinished``,
     ``mean_m``, ``std_m``, ``ratio_nf``, ``delta_m``, ``ci_low_m``, ``ci_high_m``,
@@ -286,26 +301,31 @@ def ablation_table(
     """
     root = Path(episodes_root)
     runs = {
-        (r.name, p): _read_runs(root, env, p, signature(r.on, p), starts)
+        (r.name, p): _read_runs(root, env, p, signature(r.on, p), starts, allow_missing)
         for r in rows()
         for p in PLANNERS
     }
     lines = []
     for r in rows():
-        means = {p: mean_std(runs[(r.name, p)]["d_T_m"])[0] for p in PLANNERS}
-        claims = means[DA] < means[NF] < means[IG]
-        nf_da = [read_curve(f) for p in (NF, DA) for f in runs[(r.name, p)]["result"]]
-        grid = distance_grid(nf_da)
-        nf_c = [read_curve(f) for f in runs[(r.name, NF)]["result"]]
-        da_c = [read_curve(f) for f in runs[(r.name, DA)]["result"]]
-        peak = peak_mean_frontier(nf_c, grid) / peak_mean_frontier(da_c, grid)
+        have = {p: len(runs[(r.name, p)]) > 0 for p in PLANNERS}
+        means = {
+            p: mean_std(runs[(r.name, p)]["d_T_m"])[0] if have[p] else math.nan for p in PLANNERS
+        }
+        claims = bool(means[DA] < means[NF] < means[IG]) if all(have.values()) else None
+        peak = math.nan
+        if have[NF] and have[DA]:
+            nf_da = [read_curve(f) for p in (NF, DA) for f in runs[(r.name, p)]["result"]]
+            grid = distance_grid(nf_da)
+            nf_c = [read_curve(f) for f in runs[(r.name, NF)]["result"]]
+            da_c = [read_curve(f) for f in runs[(r.name, DA)]["result"]]
+            peak = peak_mean_frontier(nf_c, grid) / peak_mean_frontier(da_c, grid)
         for p in PLANNERS:
             cur = runs[(r.name, p)]
-            mean, std = mean_std(cur["d_T_m"])
+            mean, std = mean_std(cur["d_T_m"]) if have[p] else (math.nan, math.nan)
             delta = low = high = math.nan
             paired = True
-            if r.departs_from is not None:
-                ref = runs[(r.departs_from, p)]
+            ref = runs[(r.departs_from, p)] if r.departs_from is not None else cur.iloc[:0]
+            if have[p] and len(ref) > 0:
                 paired = list(cur["start_cell"]) == list(ref["start_cell"])
                 if paired:
                     c = compare(paired_differences(cur, ref), samples, seed)
@@ -331,7 +351,7 @@ def ablation_table(
                     "ci_low_m": low,
                     "ci_high_m": high,
                     "paired": paired,
-                    "claims": bool(claims),
+                    "claims": claims,
                     "peak_ratio_nf_da": peak,
                 }
             )
@@ -360,18 +380,27 @@ def table_markdown(table: pd.DataFrame) -> str:
             f"| {_cell(by[IG])} | {_fmt(by[DA]['ratio_nf'], 3)} "
             f"| {_fmt(by[IG]['ratio_nf'], 3)} "
             f"| {_delta(by[NF])} | {_delta(by[DA])} | {_delta(by[IG])} "
-            f"| {'PASS' if first['claims'] else 'FAIL'} | {_fmt(first['peak_ratio_nf_da'], 2)} |\n"
+            f"| {_claims(first['claims'])} | {_fmt(first['peak_ratio_nf_da'], 2)} |\n"
         )
     return "".join(out)
 
 
+def _claims(v: object) -> str:
+    """PASS / FAIL, or "not run" when the row lacks one of the three planners."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "not run"
+    return "PASS" if v else "FAIL"
+
+
 def _cell(r: pd.Series) -> str:
+    if not r["n"]:
+        return "not run"
     mark = f" †{r['unfinished']}" if r["unfinished"] else ""
     return f"{_fmt(r['mean_m'])} ({_fmt(r['std_m'])}){mark}"
 
 
 def _delta(r: pd.Series) -> str:
-    if not r["departs_from"]:
+    if not r["departs_from"] or not math.isfinite(r["delta_m"]):
         return ""
     star = "" if r["paired"] else " (unpaired)"
     return f"{_fmt(r['delta_m'])} [{_fmt(r['ci_low_m'])}, {_fmt(r['ci_high_m'])}]{star}"
@@ -394,7 +423,7 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
         for i, key in enumerate(KEYS):
             for j, p in enumerate(PLANNERS):
                 r = sub[(sub["switch"] == key) & (sub["planner"] == p)]
-                if r.empty:
+                if r.empty or not math.isfinite(r.iloc[0]["delta_m"]):
                     continue
                 r0 = r.iloc[0]
                 y = i + (j - 1) * 0.22
@@ -439,12 +468,16 @@ def report_section(table: pd.DataFrame, figure: str) -> str:
     for env, g in table.groupby("env", sort=False):
         lines.append(f"### {env}\n\n")
         lines.append(table_markdown(g))
-        fails = sorted(set(g.loc[~g["claims"].astype(bool), "row"]))
+        judged = g[g["claims"].map(lambda v: isinstance(v, bool))]
+        fails = sorted(set(judged.loc[~judged["claims"].astype(bool), "row"]))
+        unrun = len(set(g["row"])) - len(set(judged["row"]))
         lines.append(
-            f"\nClaims DA < NF < IG: {len(set(g['row'])) - len(fails)} of {len(set(g['row']))} "
-            f"rows pass{'; fail: ' + ', '.join(fails) if fails else ''}.\n"
+            f"\nClaims DA < NF < IG: {len(set(judged['row'])) - len(fails)} of "
+            f"{len(set(judged['row']))} rows pass{'; fail: ' + ', '.join(fails) if fails else ''}"
+            f"{f'; {unrun} rows lack a planner (not run)' if unrun else ''}.\n"
         )
         nf = g[(g["planner"] == NF) & (g["departs_from"] == "paper") & (g["switch"] != "")]
+        nf = nf[np.isfinite(nf["delta_m"].astype(float))]
         if not nf.empty:
             top = nf.loc[nf["delta_m"].abs().idxmax()]
             lines.append(

@@ -25,6 +25,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out-prefix", required=True, type=Path, help="table path without suffix")
     p.add_argument("--figure", required=True, type=Path, help="figure file (.png)")
     p.add_argument("--report", required=True, type=Path, help="Markdown report section")
+    p.add_argument(
+        "--allow-missing",
+        action="store_true",
+        help="report a (protocol, planner) run with an episode missing as 'not run' "
+        "instead of failing (a partial ablation)",
+    )
     p.add_argument("--bootstrap-samples", type=int, default=10000)
     p.add_argument("--bootstrap-seed", type=int, default=0)
     p.set_defaults(func=run)
@@ -49,7 +55,12 @@ def run(args: argparse.Namespace) -> int:
     table = pd.concat(
         [
             ablation_table(
-                args.episodes, e, args.starts, args.bootstrap_samples, args.bootstrap_seed
+                args.episodes,
+                e,
+                args.starts,
+                args.bootstrap_samples,
+                args.bootstrap_seed,
+                allow_missing=args.allow_missing,
             )
             for e in envs
         ],
