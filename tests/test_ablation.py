@@ -150,6 +150,10 @@ def test_a_partial_ablation_reports_missing_runs_as_not_run(tmp_path):
     assert "19 of 19 rows pass; 1 rows lack a planner (not run)" in sec
     ablation_figure(t, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").stat().st_size > 0
+    # from one start: no std and no interval to show
+    one = table_markdown(ablation_table(tmp_path, "maze", 1, samples=50, allow_missing=True))
+    line = next(x for x in one.splitlines() if x.startswith("| paper+rays |"))
+    assert "(" not in line.split("|")[3] and "[" not in line
 
 
 def test_ablation_cli_writes_its_outputs(tmp_path):

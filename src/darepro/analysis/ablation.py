@@ -396,13 +396,16 @@ def _cell(r: pd.Series) -> str:
     if not r["n"]:
         return "not run"
     mark = f" †{r['unfinished']}" if r["unfinished"] else ""
-    return f"{_fmt(r['mean_m'])} ({_fmt(r['std_m'])}){mark}"
+    std = f" ({_fmt(r['std_m'])})" if math.isfinite(r["std_m"]) else ""  # none from 1 start
+    return f"{_fmt(r['mean_m'])}{std}{mark}"
 
 
 def _delta(r: pd.Series) -> str:
     if not r["departs_from"] or not math.isfinite(r["delta_m"]):
         return ""
     star = "" if r["paired"] else " (unpaired)"
+    if r["n"] < 2:  # one start: a difference, no interval
+        return f"{_fmt(r['delta_m'])}{star}"
     return f"{_fmt(r['delta_m'])} [{_fmt(r['ci_low_m'])}, {_fmt(r['ci_high_m'])}]{star}"
 
 
