@@ -450,7 +450,11 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
     axes[0].invert_yaxis()
     axes[0].legend(loc="lower right", fontsize=8)
     env = ", ".join(sorted(set(table["env"])))
-    fig.suptitle(f"Protocol ablation ({env}): effect of each switch on d_T, 95% intervals")
+    n = int(table["n"].max()) if len(table) else 0
+    fig.suptitle(
+        f"Protocol ablation ({env}, {n} start{'s' if n != 1 else ''} a run): effect of each "
+        f"switch on d_T{', 95% intervals' if n > 1 else ''}"
+    )
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
