@@ -448,7 +448,7 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(range(len(KEYS)), [BY_KEY[k].label for k in KEYS], fontsize=8)
     axes[0].invert_yaxis()
-    axes[0].legend(loc="lower right", fontsize=8)
+    axes[0].legend(loc="best", fontsize=8)
     env = ", ".join(sorted(set(table["env"])))
     n = int(table["n"].max()) if len(table) else 0
     fig.suptitle(
