@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN, GridFrame
 from darepro.sim.lidar import Scan
-from darepro.world.truth import traverse_cells
+from darepro.world.kernels import traverse_cells
 
 GROW_M = 1e-7
 """Each square is grown by this much, metres, before it is certified free."""
@@ -501,7 +501,7 @@ def ray_traversal_patch(
 
     Each ray runs from the sensor along its centre line to its end point (its range); every
     cell it passes through up to and including the end point's is *traversed*
-    (:func:`darepro.world.truth.traverse_cells`), and the cell containing a hit point is
+    (:func:`darepro.world.kernels.traverse_cells`), and the cell containing a hit point is
     *hit*. Returns ``(traversed, hit, row0, col0)``, patches of the same shape whose cell
     ``[0, 0]`` is grid cell ``(row0, col0)``, with one cell of margin all round.
     """

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
@@ -440,17 +439,3 @@ def rasterize_segments_as_lines(
             out,
         )
     return out
-
-
-def __getattr__(name: str) -> Any:
-    """``traverse_cells`` (a numba kernel, :mod:`darepro.world.kernels`), imported on use.
-
-    Importing this module does not import numba, so that tools which only rasterise
-    (``darepro map-info``) start quickly; ``from darepro.world.truth import traverse_cells``
-    still works.
-    """
-    if name == "traverse_cells":
-        from darepro.world.kernels import traverse_cells
-
-        return traverse_cells
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
