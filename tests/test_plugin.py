@@ -1,12 +1,13 @@
 """A planner from outside the package, found through its entry point, end to end.
 
-``tests/plugin`` is a distribution of two modules, a planner each (``darepro_farthest.py``,
+``tests/plugin`` is a distribution of two modules, a planner each (``darepro_straight.py``,
 and ``darepro_ranked.py`` with a parameter), whose ``pyproject.toml`` declares the entry
-points ``farthest`` and ``ranked`` in the group ``darepro.planners``.
+points ``straight`` and ``ranked`` in the group ``darepro.planners``.
 It is installed into a temporary site directory the way pip lays out an installed
 distribution (the module beside a ``.dist-info`` with its ``entry_points.txt``), then,
 with no edit under ``src/`` or ``workflow/``, it runs from the CLI, from a workflow config
-that lists it, and appears in the baselines table and in Fig. 4.
+that lists it (``ranked``, with a parameter), and appears in the baselines table and in
+Fig. 4.
 """
 
 from __future__ import annotations
@@ -55,15 +56,15 @@ def test_the_entry_point_planner_runs_from_the_cli_and_checks(tmp_path):
     env = install(tmp_path / "site")
     cli = [sys.executable, "-m", "darepro.cli"]
     listed = subprocess.run([*cli, "planners"], env=env, capture_output=True, text=True)
-    assert "farthest" in listed.stdout
+    assert "straight" in listed.stdout
     assert "ranked" in listed.stdout and "parameters: rank=1" in listed.stdout
     ok = subprocess.run(
-        [*cli, "check-planner", "farthest"], env=env, capture_output=True, text=True
+        [*cli, "check-planner", "straight"], env=env, capture_output=True, text=True
     )
     assert ok.returncode == 0, ok.stderr
     out = tmp_path / "ep"
     run = subprocess.run(
-        [*cli, "episode", "--map", "maps/maze.csv", "--planner", "farthest", "--start", "0"]
+        [*cli, "episode", "--map", "maps/maze.csv", "--planner", "straight", "--start", "0"]
         + ["--max-steps", "200", "--out", str(out), "--quiet"],
         env=env,
         capture_output=True,
@@ -71,7 +72,7 @@ def test_the_entry_point_planner_runs_from_the_cli_and_checks(tmp_path):
         cwd=ROOT,
     )
     assert run.returncode == 0, run.stderr
-    assert '"name": "farthest"' in (out / "result.json").read_text()
+    assert '"name": "straight"' in (out / "result.json").read_text()
 
 
 def test_two_settings_of_a_plugin_planner_are_two_rows_of_the_episode_table(tmp_path):
@@ -123,13 +124,13 @@ def readme_example(section: str, language: str) -> str:
 
 def test_the_readme_example_planner_runs_as_written(tmp_path):
     # The "Add a planner" file, saved as my_planner.py, used as the README says:
-    # --planner my_planner:farthest_frontier, check-planner, darepro.run_episode.
+    # --planner my_planner:straight_line_frontier, check-planner, darepro.run_episode.
     source = readme_example("Add a planner", "python")
     assert len(source.splitlines()) <= 15
     (tmp_path / "my_planner.py").write_text(source)
     env = dict(os.environ, PYTHONPATH=str(tmp_path))
     cli = [sys.executable, "-m", "darepro.cli"]
-    ref = "my_planner:farthest_frontier"
+    ref = "my_planner:straight_line_frontier"
     ok = subprocess.run([*cli, "check-planner", ref], env=env, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     out = tmp_path / "ep"
@@ -144,9 +145,9 @@ def test_the_readme_example_planner_runs_as_written(tmp_path):
     assert run.returncode == 0, run.stderr
     assert f'"name": "{ref}"' in (out / "result.json").read_text()
     # The README's run_episode line, on the maze and with a step budget (the office episode
-    # it names would take minutes); importing the module registers the name "farthest".
+    # it names would take minutes); importing the module registers the name "straight".
     call = readme_example("Add a planner", "python\nimport darepro").strip()
-    assert call.startswith('res = darepro.run_episode("maps/office.csv", "farthest"')
+    assert call.startswith('res = darepro.run_episode("maps/office.csv", "straight"')
     call = call.replace("maps/office.csv", "maps/maze.csv").replace(
         "config=None", "config=darepro.EpisodeConfig(max_steps=150)"
     )
@@ -162,6 +163,9 @@ def test_the_readme_example_planner_runs_as_written(tmp_path):
 def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
     env = install(tmp_path / "site")
     results = tmp_path / "results"
+    # ``ranked`` with a parameter, the second-nearest frontier: it explores the maze in about
+    # 4 s
+    ranked = {"name": "ranked", "params": {"rank": 2}}
     cfg = tmp_path / "plugin.yaml"
     cfg.write_text(
         yaml.safe_dump(
@@ -171,8 +175,8 @@ def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
                 "starts": 1,
                 "record": {"enabled": False, "grid_every": 16},
                 "table1": {"envs": ["maze"]},
-                "fig4": {"env": "maze", "planners": ["nf", "farthest", "tsp"]},
-                "baselines": {"envs": ["maze"], "planners": ["nf", "farthest", "tsp"]},
+                "fig4": {"env": "maze", "planners": ["nf", ranked, "tsp"]},
+                "baselines": {"envs": ["maze"], "planners": ["nf", ranked, "tsp"]},
                 "fig1": {"env": "maze", "lambdas": [0.0, 2.0]},
                 "fig5": {"env": "maze", "c_p": [0, "inf"]},
                 "table2": {"env": "maze", "clutter_seed": 0},
@@ -191,9 +195,9 @@ def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
     )
     assert run.returncode == 0, run.stderr[-3000:]
     table = (results / "tables" / "baselines.md").read_text()
-    assert "| Farthest " in table and "| TSP " in table and "| NF " in table
+    assert "| Ranked (rank2) " in table and "| TSP " in table and "| NF " in table
     csv = (results / "tables" / "baselines.csv").read_text()
-    assert "farthest" in csv
+    assert "ranked" in csv
     summary = (results / "summary" / "fig4.csv").read_text()
-    assert "/farthest/base/s0/result.json" in summary
+    assert "/ranked/rank2/s0/result.json" in summary
     assert (results / "figures" / "fig4_coverage.png").stat().st_size > 10_000

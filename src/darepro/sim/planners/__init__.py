@@ -5,14 +5,14 @@ workflow, the tables and the figures need to know about it is declared in the sa
 
     from darepro.sim.planners import register_planner
 
-    @register_planner("farthest", label="Farthest", colour="#dd8452", uses_predictions=False)
-    def farthest_frontier(ctx):
-        \"\"\"Go to the farthest reachable frontier.\"\"\"
-        res = ctx.search_from_robot()
+    @register_planner("second", label="Second nearest", colour="#dd8452", uses_predictions=False)
+    def second_nearest_frontier(ctx):
+        \"\"\"Go to the second nearest reachable frontier (the nearest if it is alone).\"\"\"
+        res = ctx.search_from_robot(stop_after=2)
         if len(res.targets_found) == 0:
             return None
         goal = res.targets_found[-1]
-        return ctx.decision_to(res, goal, score=float(res.length(goal)))
+        return ctx.decision_to(res, goal, score=-float(res.length(goal)))
 
 A planner with parameters also names a frozen dataclass; its fields become the
 ``planner.params`` keys of the config and the function is called as ``plan(ctx, params)``.
