@@ -1,8 +1,9 @@
 """Distance advantage: exact branch and bound, and the situation of the paper's Fig. 2."""
 
 import numpy as np
+import pytest
 
-from darepro.config import EpisodeConfig, PlannerConfig
+from darepro.config import EpisodeConfig, PlannerConfig, ProtocolConfig
 from darepro.sim.episode import Episode
 from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.distance_advantage import distance_advantage_exhaustive
@@ -139,17 +140,28 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
         assert np.all(bound <= all_y + 1e-9 * (1 + all_y))
 
 
-def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit():
-    """The compiled loop against the plain one on office plans: same winner, same bounds."""
+@pytest.mark.parametrize("extent", ["window", "all"])
+def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit(extent):
+    """The compiled loop against the plain one on office plans: same winner, same bounds.
+
+    ``all``: the whole-grid graph (predictions everywhere), whose compiled searches stop
+    once the window's reachable cells have settled.
+    """
     from darepro.sim.distances import WindowGraph
     from darepro.sim.planners.distance_advantage import (
         _argmax_distance_advantage,
+        _RestrictedGraph,
         branch_and_bound_plain,
     )
     from darepro.sim.planners.local import passable_window
+    from darepro.sim.predictions import predicted_free_cells
     from darepro.world.starts import start_cells
 
-    cfg = EpisodeConfig(planner=PlannerConfig("da"), max_steps=700)
+    cfg = EpisodeConfig(
+        planner=PlannerConfig("da"),
+        max_steps=700,
+        protocol=ProtocolConfig(prediction_extent=extent),
+    )
     w = load_world("maps/office.csv", cfg)
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[1])
     ep = Episode(w, start, cfg)
@@ -161,9 +173,14 @@ def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit():
         ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
         view = local_view(ctx)
         win = view.window
-        graph = WindowGraph(passable_window(view))
-        reach, total, n = graph.distances((rec.cell[0] - win.r0, rec.cell[1] - win.c0))
-        cw = view.to_window(view.candidates, width)
+        if extent == "all":
+            graph: WindowGraph = _RestrictedGraph(predicted_free_cells(ctx), win, 8)
+            origin = (0, 0)
+        else:
+            graph = WindowGraph(passable_window(view))
+            origin = (win.r0, win.c0)
+        reach, total, n = graph.distances((rec.cell[0] - origin[0], rec.cell[1] - origin[1]))
+        cw = view.to_window(view.candidates, width) + [win.r0 - origin[0], win.c0 - origin[1]]
         if len(cw) < 2:
             continue
         in_r = np.isfinite(reach[cw[:, 0], cw[:, 1]])

@@ -27,3 +27,37 @@ def test_graph_is_reusable_across_sources():
         a = g.distances(tuple(src))
         b = distance_field(p, tuple(src))
         assert np.array_equal(a[0], b[0]) and a[1:] == b[1:]
+
+
+def test_pairwise_sum_is_numpys_sum_to_the_bit():
+    from darepro.sim.distances import pairwise_sum
+
+    rng = np.random.default_rng(3)
+    sizes = [*range(0, 300), *rng.integers(300, 60_000, 60).tolist()]
+    for n in sizes:
+        a = rng.random(n + 5) * rng.choice([1.0, 100.0, 1e6])
+        assert pairwise_sum(a, 5, n) == a[5:].sum(), n
+    # and the order matters: a plain running sum differs somewhere
+    a = rng.random(10_000)
+    assert pairwise_sum(a, 0, a.size) != float(np.cumsum(a)[-1])
+
+
+def test_a_search_stopped_when_its_watched_cells_settle_gives_them_their_final_distance():
+    from darepro.sim.distances import _dial_kernel
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        p = rng.random((40, 50)) > 0.25
+        g = WindowGraph(p)
+        src = int(rng.choice(np.flatnonzero(g._passable)))
+        full = np.full(g._passable.shape[0], np.inf)
+        _dial_kernel(g._passable, src, full, g._buckets, g._ortho, g._diag, g._passable, -1)
+        watched = np.zeros_like(g._passable)
+        watched.reshape(42, 52)[5:20, 10:30] = True
+        reached = watched & np.isfinite(full)
+        part = np.full_like(full, np.inf)
+        n = int(reached.sum())
+        _dial_kernel(g._passable, src, part, g._buckets, g._ortho, g._diag, watched, n)
+        assert np.array_equal(part[reached], full[reached])
+        if n and reached.sum() < np.isfinite(full).sum():
+            assert np.isinf(part).sum() >= np.isinf(full).sum()  # it stopped no later

@@ -100,7 +100,30 @@ def _bucket_kernel(
     diag: NDArray[np.int64],
 ) -> tuple[float, int]:  # pragma: no cover - compiled
     """Dial's algorithm; a popped cell whose distance fell into an earlier bucket is stale."""
+    return _dial_kernel(passable, src, dist, buckets, ortho, diag, passable, -1)
+
+
+@numba.njit(cache=True)
+def _dial_kernel(
+    passable: NDArray[np.bool_],
+    src: int,
+    dist: NDArray[np.float64],
+    buckets: NDArray[np.int64],
+    ortho: NDArray[np.int64],
+    diag: NDArray[np.int64],
+    watched: NDArray[np.bool_],
+    stop_after: int,
+) -> tuple[float, int]:  # pragma: no cover - compiled
+    """:func:`_bucket_kernel`, stopped once ``stop_after`` cells of ``watched`` have settled.
+
+    With ``stop_after < 0`` the search runs to the end. Edge lengths (1 and sqrt 2) are at
+    least the bucket width, so a cell is final when it is popped from its bucket: every
+    settled cell has the distance a complete search gives it, to the bit (the operations
+    before the stop are the same ones). Cells not yet settled hold tentative values, and
+    ``total`` and ``count`` cover the settled cells only.
+    """
     sqrt2 = math.sqrt(2.0)
+    watched_settled = 0
     counts = np.zeros(3, dtype=np.int64)
     dist[src] = 0.0
     buckets[0, 0] = src
@@ -119,6 +142,10 @@ def _bucket_kernel(
                 continue  # settled from an earlier bucket
             total += du
             count += 1
+            if stop_after >= 0 and watched[u]:
+                watched_settled += 1
+                if watched_settled == stop_after:
+                    return total, count
             for q in range(4):
                 v = u + ortho[q]
                 if passable[v]:
@@ -146,3 +173,77 @@ def _bucket_kernel(
         counts[b] = 0
         k += 1
     return total, count
+
+
+@numba.njit(cache=True)
+def pairwise_sum(a: NDArray[np.float64], lo: int, n: int) -> float:  # pragma: no cover
+    """Return ``a[lo:lo + n].sum()`` as NumPy computes it, to the bit (compiled).
+
+    NumPy adds a contiguous float64 array pairwise: blocks of at most 128 values in eight
+    interleaved partial sums, larger ones split in halves at a multiple of 8 and the two
+    halves' sums added (``pairwise_sum`` in NumPy's ``loops_utils.h.src``). The halving
+    runs on an explicit stack, not by recursion (a recursive function is best not cached by
+    numba). ``tests/test_distances.py`` compares the two on arrays of 0 to 60000 values.
+    """
+    if n <= 128:
+        return _pairwise_block(a, lo, n)
+    # post-order walk of the halving tree: frames (lo, n, children pushed), partial sums
+    f_lo = np.empty(64, dtype=np.int64)
+    f_n = np.empty(64, dtype=np.int64)
+    f_state = np.empty(64, dtype=np.int64)
+    sums = np.empty(64, dtype=np.float64)
+    top = 0
+    n_sums = 0
+    f_lo[0], f_n[0], f_state[0] = lo, n, 0
+    while top >= 0:
+        m = f_n[top]
+        if m <= 128:
+            sums[n_sums] = _pairwise_block(a, f_lo[top], m)
+            n_sums += 1
+            top -= 1
+            continue
+        half = m // 2
+        half -= half % 8
+        if f_state[top] == 0:
+            f_state[top] = 1
+            top += 1
+            f_lo[top], f_n[top], f_state[top] = f_lo[top - 1], half, 0
+        elif f_state[top] == 1:
+            f_state[top] = 2
+            top += 1
+            f_lo[top], f_n[top], f_state[top] = f_lo[top - 1] + half, m - half, 0
+        else:
+            n_sums -= 1
+            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
+            top -= 1
+    return sums[0]
+
+
+@numba.njit(cache=True)
+def _pairwise_block(a: NDArray[np.float64], lo: int, n: int) -> float:  # pragma: no cover
+    """NumPy's sum of at most 128 values: eight interleaved partial sums, then the rest."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    m = n - n % 8
+    while i < m:
+        j = lo + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res

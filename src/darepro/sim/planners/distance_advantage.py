@@ -8,7 +8,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.sim.distances import WindowGraph, _bucket_kernel, distance_field
+from darepro.sim.distances import WindowGraph, _dial_kernel, distance_field, pairwise_sum
 from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.planners.local import (
@@ -101,12 +101,16 @@ def _argmax_distance_advantage(
 ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
     """Branch and bound for the best advantage (see :func:`branch_and_bound_plain`).
 
-    On a plain window graph the whole loop runs compiled (:func:`_branch_and_bound_kernel`),
-    with the same float operations in the same order, so the same result to the bit; the
-    whole-grid graph of ``prediction_extent = "all"`` runs the plain loop.
+    The whole loop runs compiled (:func:`_branch_and_bound_kernel`), with the same float
+    operations in the same order, so the same result to the bit. On the whole-grid graph of
+    ``prediction_extent = "all"`` (:class:`_RestrictedGraph`) each candidate's search stops
+    once every cell of R has settled, since only R's distances enter the score and the
+    bounds, and R's mean is summed in NumPy's order (:func:`pairwise_sum`).
     """
-    if type(graph) is not WindowGraph:
+    restricted = isinstance(graph, _RestrictedGraph)
+    if type(graph) is not WindowGraph and not restricted:
         return branch_and_bound_plain(graph, cells, d_robot, upper, reach)
+    watched = graph._watched if isinstance(graph, _RestrictedGraph) else graph._passable
     k = len(cells)
     in_r = np.isfinite(reach)
     x = reach[in_r]
@@ -133,6 +137,8 @@ def _argmax_distance_advantage(
         _BOUND_SLACK,
         farness,
         evaluated,
+        watched,
+        restricted,
     )
     return int(best), evaluated, farness
 
@@ -227,12 +233,16 @@ def _branch_and_bound_kernel(
     slack: float,
     farness: NDArray[np.float64],
     evaluated: NDArray[np.bool_],
+    watched: NDArray[np.bool_],
+    restricted: bool,
 ) -> int:  # pragma: no cover - compiled
     """:func:`branch_and_bound_plain` on a padded window graph; return the best index.
 
     ``cells_p`` and ``r_idx``: padded flat indices of the candidates and of the cells of R
     (row-major, the order of ``reach[in_r]``); ``a`` and ``x``: the robot's distances to
-    them. Fills ``farness`` and ``evaluated``.
+    them. Fills ``farness`` and ``evaluated``. ``restricted``: the graph is the whole grid
+    and R its ``watched`` cells reached (``_RestrictedGraph``): a search stops when R has
+    settled and ``far`` is R's NumPy-ordered mean, as ``_RestrictedGraph.distances`` gives.
     """
     k = cells_p.shape[0]
     n = x.shape[0]
@@ -258,8 +268,16 @@ def _branch_and_bound_kernel(
         if best >= 0 and (bi < best_score or (bi == best_score and i > best)):
             break
         dist[:] = math.inf
-        total, count = _bucket_kernel(passable, cells_p[i], dist, buckets, ortho, diag)
-        far = total / count
+        if restricted:
+            _dial_kernel(passable, cells_p[i], dist, buckets, ortho, diag, watched, n)
+            for q in range(n):
+                y[q] = dist[r_idx[q]]
+            far = pairwise_sum(y, 0, n) / n
+        else:
+            total, count = _dial_kernel(
+                passable, cells_p[i], dist, buckets, ortho, diag, watched, -1
+            )
+            far = total / count
         farness[i] = far
         evaluated[i] = True
         score = far - d_robot[i]
@@ -268,8 +286,9 @@ def _branch_and_bound_kernel(
             best_score = score
         for j in range(k):
             b[j] = dist[cells_p[j]]
-        for q in range(n):
-            y[q] = dist[r_idx[q]]
+        if not restricted:
+            for q in range(n):
+                y[q] = dist[r_idx[q]]
         _pair_bound_kernel(x, y, a, b, 128, pair)
         c = slack * (1.0 + far)
         for j in range(k):
@@ -387,6 +406,9 @@ class _RestrictedGraph(WindowGraph):
         super().__init__(passable, connectivity)
         self._inside = np.zeros(passable.shape, dtype=np.bool_)
         self._inside[window.slices()] = True
+        watched = np.zeros((passable.shape[0] + 2, self._width), dtype=np.bool_)
+        watched[1:-1, 1:-1] = self._inside
+        self._watched = watched.ravel()  # the window, padded like the graph
 
     def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
         dist, _, _ = super().distances(source)
