@@ -66,8 +66,8 @@ class WindowGraph:
         h, w = self.shape
         dist = np.full(self._passable.shape[0], np.inf)
         src = (source[0] + 1) * self._width + source[1] + 1
-        total, count = _bucket_kernel(
-            self._passable, src, dist, self._buckets, self._ortho, self._diag
+        total, count = _dial_kernel(
+            self._passable, src, dist, self._buckets, self._ortho, self._diag, self._passable, -1
         )
         return dist.reshape(h + 2, w + 2)[1:-1, 1:-1], float(total), int(count)
 
@@ -91,19 +91,6 @@ def distance_field(
 
 
 @numba.njit(cache=True)
-def _bucket_kernel(
-    passable: NDArray[np.bool_],
-    src: int,
-    dist: NDArray[np.float64],
-    buckets: NDArray[np.int64],
-    ortho: NDArray[np.int64],
-    diag: NDArray[np.int64],
-) -> tuple[float, int]:  # pragma: no cover - compiled
-    """Dial's algorithm; a popped cell whose distance fell into an earlier bucket is stale."""
-    return _dial_kernel(passable, src, dist, buckets, ortho, diag, passable, -1)
-
-
-@numba.njit(cache=True)
 def _dial_kernel(
     passable: NDArray[np.bool_],
     src: int,
@@ -114,9 +101,10 @@ def _dial_kernel(
     watched: NDArray[np.bool_],
     stop_after: int,
 ) -> tuple[float, int]:  # pragma: no cover - compiled
-    """:func:`_bucket_kernel`, stopped once ``stop_after`` cells of ``watched`` have settled.
+    """Dial's algorithm; a popped cell whose distance fell into an earlier bucket is stale.
 
-    With ``stop_after < 0`` the search runs to the end. Edge lengths (1 and sqrt 2) are at
+    The search stops once ``stop_after`` cells of ``watched`` have settled; with
+    ``stop_after < 0`` it runs to the end. Edge lengths (1 and sqrt 2) are at
     least the bucket width, so a cell is final when it is popped from its bucket: every
     settled cell has the distance a complete search gives it, to the bit (the operations
     before the stop are the same ones). Cells not yet settled hold tentative values, and
