@@ -11,7 +11,9 @@ that is meant to change results, and say why in the commit.
 
 from __future__ import annotations
 
+import base64
 import csv
+import json
 import os
 import shutil
 import signal
@@ -53,6 +55,24 @@ def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
+def finished_results(work: Path) -> int:
+    """Count the episodes whose job Snakemake has recorded as finished in ``work``.
+
+    Snakemake keeps one metadata record per output file (``.snakemake/metadata/``, named by
+    the path's URL-safe base64), marked ``incomplete`` until the job has finished.
+    """
+    n = 0
+    meta = work / ".snakemake" / "metadata"
+    for record in meta.iterdir() if meta.is_dir() else ():
+        try:
+            path = base64.urlsafe_b64decode(record.name).decode()
+            doc = json.loads(record.read_text())
+        except (ValueError, OSError):  # a record being written
+            continue
+        n += path.endswith("/result.json") and doc.get("incomplete") is False
+    return n
+
+
 def rows(path: Path) -> list[dict[str, str]]:
     with open(path, newline="") as fh:
         return [{k: r.get(k, "") for k in COMPARED} for r in csv.DictReader(fh)]
@@ -76,7 +96,10 @@ def smoke_run(
         start_new_session=True,
     )
     deadline = time.monotonic() + 600
-    while len(list(work.glob("results/episodes/**/result.json"))) < 6:
+    # Kill once two jobs have finished by Snakemake's own record (a result file on disk is
+    # not enough: its job may still be writing the recording, and the kill removes the
+    # outputs of every job not yet recorded as finished).
+    while finished_results(work) < 4:
         assert first.poll() is None, "the first run ended before it could be interrupted"
         assert time.monotonic() < deadline
         time.sleep(0.5)
