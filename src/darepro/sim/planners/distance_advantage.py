@@ -107,10 +107,12 @@ def _argmax_distance_advantage(
     once every cell of R has settled, since only R's distances enter the score and the
     bounds, and R's mean is summed in NumPy's order (:func:`pairwise_sum`).
     """
-    restricted = isinstance(graph, _RestrictedGraph)
-    if type(graph) is not WindowGraph and not restricted:
+    if isinstance(graph, _RestrictedGraph):
+        watched, restricted = graph._watched, True
+    elif type(graph) is WindowGraph:
+        watched, restricted = graph._passable, False
+    else:
         return branch_and_bound_plain(graph, cells, d_robot, upper, reach)
-    watched = graph._watched if isinstance(graph, _RestrictedGraph) else graph._passable
     k = len(cells)
     in_r = np.isfinite(reach)
     x = reach[in_r]
@@ -268,16 +270,11 @@ def _branch_and_bound_kernel(
         if best >= 0 and (bi < best_score or (bi == best_score and i > best)):
             break
         dist[:] = math.inf
-        if restricted:
-            _dial_kernel(passable, cells_p[i], dist, buckets, ortho, diag, watched, n)
-            for q in range(n):
-                y[q] = dist[r_idx[q]]
-            far = pairwise_sum(y, 0, n) / n
-        else:
-            total, count = _dial_kernel(
-                passable, cells_p[i], dist, buckets, ortho, diag, watched, -1
-            )
-            far = total / count
+        stop = n if restricted else -1
+        total, count = _dial_kernel(passable, cells_p[i], dist, buckets, ortho, diag, watched, stop)
+        for q in range(n):
+            y[q] = dist[r_idx[q]]
+        far = pairwise_sum(y, 0, n) / n if restricted else total / count
         farness[i] = far
         evaluated[i] = True
         score = far - d_robot[i]
@@ -286,9 +283,6 @@ def _branch_and_bound_kernel(
             best_score = score
         for j in range(k):
             b[j] = dist[cells_p[j]]
-        if not restricted:
-            for q in range(n):
-                y[q] = dist[r_idx[q]]
         _pair_bound_kernel(x, y, a, b, 128, pair)
         c = slack * (1.0 + far)
         for j in range(k):
