@@ -97,6 +97,25 @@ def test_local_penalty_update_equals_full_recompute(seed):
         assert np.array_equal(pen, wall_penalty(clearance(g, 8), 8))
 
 
+@pytest.mark.parametrize("cap", [0, 1, 2, 5, 8, 13])
+@pytest.mark.parametrize("p_free", [0.5, 0.95, 1.0])
+def test_compiled_penalty_update_equals_scipy_recompute_at_every_cap(cap, p_free):
+    # The compiled two-pass update against SciPy's Euclidean distance transform over the
+    # whole grid, with changes at the grid's edges and corners and an obstacle-free grid.
+    rng = np.random.default_rng(cap * 100 + int(100 * p_free))
+    g = _random_grid(rng, shape=(40, 47), p_free=p_free)
+    if p_free == 1.0:
+        g[:] = FREE
+    pen = wall_penalty(clearance(g, cap), cap)
+    boxes = [(0, 3, 0, 4), (37, 40, 43, 47), (0, 40, 20, 21), (15, 19, 0, 47)]
+    boxes += [(int(r), int(r) + 4, int(c), int(c) + 3) for r, c in rng.integers(0, 36, (6, 2))]
+    for r0, r1, c0, c1 in boxes:
+        choice = [FREE] if p_free == 1.0 else [FREE, FREE, OCCUPIED, UNKNOWN]
+        g[r0:r1, c0:c1] = rng.choice(choice, size=(r1 - r0, c1 - c0))
+        update_penalty(pen, g, (r0, r1, c0, c1), cap)
+        assert np.array_equal(pen, wall_penalty(clearance(g, cap), cap))
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_search_settles_exactly_as_the_plain_reference(seed):
     # The compiled search (an indexed heap) against heapq with lazy deletion: the same

@@ -92,17 +92,65 @@ def update_penalty(
     # than `cap` from those cells do not matter, so a margin of 2 * cap is enough.
     wr0, wr1 = max(0, r0 - k), min(h, r1 + k)
     wc0, wc1 = max(0, c0 - k), min(w, c1 + k)
-    er0, er1 = max(0, wr0 - k), min(h, wr1 + k)
-    ec0, ec1 = max(0, wc0 - k), min(w, wc1 + k)
-    sub = grid[er0:er1, ec0:ec1] == FREE
-    # The outside of the grid is not an obstacle, as in `clearance`; every obstacle within
-    # `cap` of the recomputed cells lies inside the extended box.
-    if sub.all():
-        d = np.full(sub.shape, float(cap))
-    else:
-        d = np.minimum(ndimage.distance_transform_edt(sub), cap)
-    inner = d[wr0 - er0 : wr1 - er0, wc0 - ec0 : wc1 - ec0]
-    penalty[wr0:wr1, wc0:wc1] = np.rint(PENALTY_SCALE * (cap - inner)).astype(np.int64)
+    _penalty_kernel(grid, penalty, wr0, wr1, wc0, wc1, cap, int(FREE))
+
+
+@numba.njit(cache=True)
+def _penalty_kernel(
+    grid: NDArray[np.uint8],
+    penalty: NDArray[np.int64],
+    wr0: int,
+    wr1: int,
+    wc0: int,
+    wc1: int,
+    cap: int,
+    free: int,
+) -> None:  # pragma: no cover - compiled
+    """Write ``round(16 * (cap - min(clearance, cap)))`` over rows/columns ``[w*0, w*1)``.
+
+    The squared Euclidean distance to the nearest cell that is not free, exactly, in two
+    passes: per column, the distance to the nearest such cell in that column (capped at
+    ``cap``); per cell, the minimum of ``dc^2 + v^2`` over the columns less than ``cap``
+    away. A squared distance of at least ``cap^2`` clips to ``cap``. The square root of the
+    exact integer is what :func:`scipy.ndimage.distance_transform_edt` returns, so the
+    penalty equals :func:`wall_penalty` of :func:`clearance` bit for bit (a test).
+    """
+    h, w = grid.shape
+    cr0, cr1 = max(0, wr0 - cap), min(h, wr1 + cap)
+    cc0, cc1 = max(0, wc0 - cap + 1), min(w, wc1 + cap - 1)
+    nr = wr1 - wr0
+    col = np.empty((nr, max(cc1 - cc0, 0)), dtype=np.int64)
+    up = np.empty(cr1 - cr0, dtype=np.int64)
+    for c in range(cc0, cc1):
+        d = cap
+        for r in range(cr0, cr1):
+            d = 0 if grid[r, c] != free else min(d + 1, cap)
+            up[r - cr0] = d
+        d = cap
+        for r in range(cr1 - 1, cr0 - 1, -1):
+            d = 0 if grid[r, c] != free else min(d + 1, cap)
+            if wr0 <= r < wr1:
+                col[r - wr0, c - cc0] = min(d, up[r - cr0])
+    cap2 = cap * cap
+    full = np.int64(np.rint(PENALTY_SCALE * float(cap)))
+    for r in range(wr0, wr1):
+        for c in range(wc0, wc1):
+            if grid[r, c] != free:
+                penalty[r, c] = full
+                continue
+            best = cap2
+            for cj in range(max(cc0, c - cap + 1), min(cc1, c + cap)):
+                dc = cj - c
+                v = col[r - wr0, cj - cc0]
+                d2 = dc * dc + v * v
+                if d2 < best:
+                    best = d2
+            if best >= cap2:
+                penalty[r, c] = 0
+            else:
+                penalty[r, c] = np.int64(
+                    np.rint(PENALTY_SCALE * (float(cap) - math.sqrt(float(best))))
+                )
 
 
 class StaleSearchError(DareproError):
