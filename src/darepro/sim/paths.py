@@ -88,11 +88,11 @@ def update_penalty(
     h, w = grid.shape
     r0, r1, c0, c1 = box
     k = cap + 1
-    # Cells within `cap` of the change may see a new nearest obstacle; obstacles farther
-    # than `cap` from those cells do not matter, so a margin of 2 * cap is enough.
+    # Cells within `cap` of the change may see a new nearest obstacle; the kernel reads
+    # the cells within `cap` of those, as farther obstacles do not matter.
     wr0, wr1 = max(0, r0 - k), min(h, r1 + k)
     wc0, wc1 = max(0, c0 - k), min(w, c1 + k)
-    _penalty_kernel(grid, penalty, wr0, wr1, wc0, wc1, cap, int(FREE))
+    _penalty_kernel(grid, penalty, wr0, wr1, wc0, wc1, cap)
 
 
 @numba.njit(cache=True)
@@ -104,9 +104,8 @@ def _penalty_kernel(
     wc0: int,
     wc1: int,
     cap: int,
-    free: int,
 ) -> None:  # pragma: no cover - compiled
-    """Write ``round(16 * (cap - min(clearance, cap)))`` over rows/columns ``[w*0, w*1)``.
+    """Write ``round(16 * (cap - min(clearance, cap)))`` over rows wr0..wr1, columns wc0..wc1.
 
     The squared Euclidean distance to the nearest cell that is not free, exactly, in two
     passes: per column, the distance to the nearest such cell in that column (capped at
@@ -124,18 +123,18 @@ def _penalty_kernel(
     for c in range(cc0, cc1):
         d = cap
         for r in range(cr0, cr1):
-            d = 0 if grid[r, c] != free else min(d + 1, cap)
+            d = 0 if grid[r, c] != FREE else min(d + 1, cap)
             up[r - cr0] = d
         d = cap
         for r in range(cr1 - 1, cr0 - 1, -1):
-            d = 0 if grid[r, c] != free else min(d + 1, cap)
+            d = 0 if grid[r, c] != FREE else min(d + 1, cap)
             if wr0 <= r < wr1:
                 col[r - wr0, c - cc0] = min(d, up[r - cr0])
     cap2 = cap * cap
     full = np.int64(np.rint(PENALTY_SCALE * float(cap)))
     for r in range(wr0, wr1):
         for c in range(wc0, wc1):
-            if grid[r, c] != free:
+            if grid[r, c] != FREE:
                 penalty[r, c] = full
                 continue
             best = cap2
