@@ -106,6 +106,40 @@ def test_naive_cache_equals_fresh_casts_while_occluders_change():
             )
 
 
+def test_naive_cache_equals_fresh_casts_under_sparse_changes_and_a_moving_region():
+    """As in an episode: mostly the same viewpoints call after call, a few occluders change.
+
+    Exercises both of the cache's shortcuts: a viewpoint whose patch saw no change since the
+    previous call keeps its footprint unread, and a ray cut short by a new occluder clears
+    only the cells no other ray still reaches.
+    """
+    w, _ = world_of("pillared_hall")
+    cache = FootprintCache(w, w.frame, 0.4, SensorConfig(n_rays=360), capacity=8)
+    p, (h, width) = cache.radius, w.frame.shape
+    rng = np.random.default_rng(11)
+    occ = np.zeros(w.frame.shape, bool)
+    occ |= rng.random(occ.shape) < 0.02
+    cells = np.flatnonzero(w.interior.ravel())
+    pool = rng.choice(cells, size=120, replace=False)
+    before = 0
+    for step in range(25):
+        flip = rng.choice(cells, size=3, replace=False)  # appear or disappear
+        occ.ravel()[flip] ^= True
+        nodes = pool[rng.random(len(pool)) < 0.8]
+        rr, cc = nodes // width, nodes % width
+        r0, r1 = max(0, rr.min() - p - step % 3), min(h, rr.max() + p + 1)
+        c0, c1 = max(0, cc.min() - p), min(width, cc.max() + p + 1 + step % 2)
+        got = cache.naive(nodes, occ[r0:r1, c0:c1].copy(), (int(r0), int(c0)))
+        for k, v in enumerate(nodes.tolist()):
+            assert np.array_equal(
+                got[k], naive_footprint(occ, (v // width, v % width), p, 360, 0.4, 18.0)
+            ), (step, v)
+        if step == 0:
+            before = cache.rays_walked
+    # Far fewer rays walked than casting every footprint anew after the first call.
+    assert cache.rays_walked - before < 0.2 * 24 * 0.8 * len(pool) * 360
+
+
 def test_naive_cache_reads_only_the_region_around_its_nodes():
     """Occluders given over the nodes' region only (as the planner does): the same footprints."""
     w, _ = world_of("pillared_hall")

@@ -341,33 +341,53 @@ def _gather_naive(
     occ_store: NDArray[np.uint64],
     fp_store: NDArray[np.uint64],
     stop_store: NDArray[np.uint8],
+    seen_store: NDArray[np.int64],
+    epoch: int,
+    changes: NDArray[np.int32],
     n_slots: int,
     out: NDArray[np.uint64],
 ) -> tuple[int, int]:  # pragma: no cover - compiled
     """Fill ``out`` with the naive footprint of each node, updating cached ones.
 
-    A cached viewpoint keeps how far each ray got. Only the rays that cross a cell whose
-    occluder state changed are walked again, from the first such cell on (a ray's
-    traversal only reads the cells it crosses); the footprint is then the union of the
-    rays' prefixes, or, when no changed ray got shorter, the old footprint OR the changed
-    rays' new prefixes (a longer prefix holds the shorter one). ``occ`` and ``occ_bits``
-    hold the grid's rows ``or0 ..`` and columns ``oc0 ..``, every cell within ``p`` of a
-    node. Returns (slots used, rays walked), or (-1 - slots used, rays walked) when the
+    A viewpoint last seen by the previous call (``seen_store[slot] == epoch - 1``) whose
+    patch holds no cell of ``changes`` (the occluders that changed since that call, as
+    2-D prefix sums over ``occ``'s cells: :func:`_change_sums`) keeps its footprint as it
+    is, without reading its patch. Any other cached viewpoint keeps how far each ray got:
+    only the rays that cross a cell whose occluder state changed are walked again, from the
+    first such cell on (a ray's traversal only reads the cells it crosses). The cells a
+    longer ray now reaches join the footprint; a cell a shorter ray no longer reaches
+    leaves it unless another ray still reaches it. ``occ`` and ``occ_bits`` hold the
+    grid's rows ``or0 ..`` and columns ``oc0 ..``, every cell within ``p`` of a node.
+    Returns (slots used, rays walked), or (-1 - slots used, rays walked) when the
     store filled up (grow it and call again).
     """
     size = 2 * p + 1
     n_rays = dr.shape[0]
     tmp = np.zeros(size, dtype=np.uint64)
     first = np.full(n_rays, -1, dtype=np.int64)
+    cut = np.empty(n_rays * dr.shape[1], dtype=np.int64)
     walked = 0
     zero = np.uint64(0)
     one = np.uint64(1)
+    n_rows = changes.shape[0] - 1
+    n_cols = changes.shape[1] - 1
     for i in range(nodes.shape[0]):
         v = nodes[i]
         r = v // w
         c = v - r * w
-        _patch_bits(occ_bits, r - or0, c - oc0, p, tmp)
         slot = slot_of[v]
+        if slot >= 0 and seen_store[slot] == epoch - 1:
+            a0 = max(r - or0 - p, 0)
+            a1 = min(r - or0 + p + 1, n_rows)
+            b0 = max(c - oc0 - p, 0)
+            b1 = min(c - oc0 + p + 1, n_cols)
+            inside = changes[a1, b1] - changes[a0, b1] - changes[a1, b0] + changes[a0, b0]
+            if inside == 0:  # nothing in the patch changed: neither has the footprint
+                seen_store[slot] = epoch
+                for q in range(size):
+                    out[i, q] = fp_store[slot, q]
+                continue
+        _patch_bits(occ_bits, r - or0, c - oc0, p, tmp)
         if slot < 0:
             if n_slots >= fp_store.shape[0]:
                 return -1 - n_slots, walked
@@ -395,7 +415,7 @@ def _gather_naive(
                             first[k] = m
                             changed = True
             if changed:
-                shorter = False
+                n_cut = 0
                 for k in range(n_rays):
                     if first[k] >= 0:
                         old = stop_store[slot, k]
@@ -403,18 +423,50 @@ def _gather_naive(
                         stop_store[slot, k] = new
                         walked += 1
                         first[k] = -1
-                        if new < old:
-                            shorter = True
-                        else:
-                            pk = prefix[k, new]
-                            for q in range(row_lo[k], row_hi[k]):
-                                fp_store[slot, q] |= pk[q]
-                if shorter:
-                    _union(prefix, row_lo, row_hi, stop_store[slot], fp_store[slot])
+                        for m in range(new, old):  # cells the ray no longer reaches
+                            cut[n_cut] = (dr[k, m] + p) * size + dc[k, m] + p
+                            n_cut += 1
+                        for m in range(old, new):  # cells it now reaches
+                            fp_store[slot, dr[k, m] + p] |= one << np.uint64(dc[k, m] + p)
+                # A cell cut from one ray stays in the footprint if another ray reaches it.
+                for e0 in range(n_cut):
+                    cell = cut[e0]
+                    reached = False
+                    for e in range(cell_start[cell], cell_start[cell + 1]):
+                        if cell_index[e] < stop_store[slot, cell_ray[e]]:
+                            reached = True
+                            break
+                    if not reached:
+                        q = cell // size
+                        fp_store[slot, q] &= ~(one << np.uint64(cell - q * size))
+        seen_store[slot] = epoch
         for q in range(size):
             occ_store[slot, q] = tmp[q]
             out[i, q] = fp_store[slot, q]
     return n_slots, walked
+
+
+@numba.njit(cache=True)
+def _change_sums(
+    last: NDArray[np.bool_], occ: NDArray[np.bool_], or0: int, oc0: int, sums: NDArray[np.int32]
+) -> None:  # pragma: no cover - compiled
+    """Write the 2-D prefix sums of ``occ != last`` over ``occ``'s cells, then update ``last``.
+
+    ``occ`` holds the grid's rows ``or0 ..`` and columns ``oc0 ..``; ``last`` is the whole
+    grid. ``sums[i, j]`` counts the changed cells of rows ``< i`` and columns ``< j``.
+    """
+    n, m = occ.shape
+    for j in range(m + 1):
+        sums[0, j] = 0
+    for i in range(n):
+        sums[i + 1, 0] = 0
+        row = 0
+        for j in range(m):
+            now = occ[i, j]
+            if now != last[or0 + i, oc0 + j]:
+                row += 1
+                last[or0 + i, oc0 + j] = now
+            sums[i + 1, j + 1] = sums[i, j + 1] + row
 
 
 @numba.njit(cache=True)
@@ -556,6 +608,10 @@ class FootprintCache:
         self._fp: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
         self._occ: NDArray[np.uint64] = np.zeros((0, 2 * self.radius + 1), dtype=np.uint64)
         self._stops: NDArray[np.uint8] = np.zeros((0, sensor.n_rays), dtype=np.uint8)
+        # The naive estimator's calls: each viewpoint's last one, and the occluders then.
+        self._seen: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._epoch = 0
+        self._last_occ = np.zeros(frame.shape, dtype=np.bool_)
         self._grow(capacity)
         self.computed = 0
         self.rays_walked = 0
@@ -565,11 +621,13 @@ class FootprintCache:
         fp = np.zeros((cap, size), dtype=np.uint64)
         occ = np.zeros((cap, size), dtype=np.uint64)
         stops = np.zeros((cap, self.sensor.n_rays), dtype=np.uint8)
+        seen = np.full(cap, -1, dtype=np.int64)
         if self._n:
             fp[: self._n] = self._fp[: self._n]
             occ[: self._n] = self._occ[: self._n]
             stops[: self._n] = self._stops[: self._n]
-        self._fp, self._occ, self._stops = fp, occ, stops
+            seen[: self._n] = self._seen[: self._n]
+        self._fp, self._occ, self._stops, self._seen = fp, occ, stops, seen
 
     def true(self, nodes: NDArray[np.int64]) -> NDArray[np.uint64]:
         """Footprints of the real scans from cells ``nodes`` (flat indices), each computed once."""
@@ -632,6 +690,9 @@ class FootprintCache:
         t = ray_table(self.sensor.n_rays, self.theta0, rng, self.radius)
         occ_bits = pack_rows(occluders)
         h, w = self.frame.shape
+        self._epoch += 1
+        changes = np.empty((occluders.shape[0] + 1, occluders.shape[1] + 1), dtype=np.int32)
+        _change_sums(self._last_occ, occluders, origin[0], origin[1], changes)
         while True:
             n, walked = _gather_naive(
                 nodes,
@@ -655,6 +716,9 @@ class FootprintCache:
                 self._occ,
                 self._fp,
                 self._stops,
+                self._seen,
+                self._epoch,
+                changes,
                 self._n,
                 out,
             )
