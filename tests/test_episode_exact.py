@@ -34,7 +34,11 @@ def _same(a, b):
 
 
 def _fresh_naive(self, nodes, occluders, origin=(0, 0)):
-    """Every footprint cast anew on the full grid: no cache, no region."""
+    """Every footprint cast anew on the full grid: no cache, no region.
+
+    Patched in for :meth:`FootprintCache.naive_rows`: the planner reads node ``i``'s
+    footprint from row ``i`` of :attr:`FootprintCache.store`, here the fresh casts.
+    """
     h, w = self.frame.shape
     full = np.zeros((h, w), dtype=np.bool_)
     r0, c0 = origin
@@ -45,7 +49,8 @@ def _fresh_naive(self, nodes, occluders, origin=(0, 0)):
         out[k] = gain.naive_footprint(
             full, (v // w, v % w), self.radius, self.sensor.n_rays, self.theta0, rng
         )
-    return out
+    self.fresh = out
+    return np.arange(len(nodes), dtype=np.int64)
 
 
 @pytest.mark.parametrize("name", ["pillared_hall", "two_rooms_loop"])
@@ -53,7 +58,8 @@ def test_information_gain_with_and_without_the_footprint_cache(name, monkeypatch
     w, start = world_of(name)
     cfg = EpisodeConfig(planner=PlannerConfig("ig"), max_steps=400)
     fast = run_episode(w, start, cfg)
-    monkeypatch.setattr(gain.FootprintCache, "naive", _fresh_naive)
+    monkeypatch.setattr(gain.FootprintCache, "naive_rows", _fresh_naive)
+    monkeypatch.setattr(gain.FootprintCache, "store", property(lambda self: self.fresh))
     plain = run_episode(w, start, cfg)
     assert fast.plans > 10
     _same(fast, plain)

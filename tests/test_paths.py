@@ -118,7 +118,7 @@ def test_compiled_penalty_update_equals_scipy_recompute_at_every_cap(cap, p_free
 
 @pytest.mark.parametrize("seed", range(8))
 def test_search_settles_exactly_as_the_plain_reference(seed):
-    # The compiled search (an indexed heap) against heapq with lazy deletion: the same
+    # The compiled search (distance buckets and a heap) against heapq: the same
     # settle order, predecessors, step counts and penalties, with every stopping rule.
     from darepro.reference import dijkstra_reference
 
@@ -149,6 +149,28 @@ def test_search_settles_exactly_as_the_plain_reference(seed):
     )
     order, labels = dijkstra_reference(g == FREE, pen, src, connectivity=conn, **kwargs)
     assert len(order) > 20
+    assert res.settled.tolist() == order
+    s = res.settled
+    got = np.stack([res.n_orth[s], res.n_diag[s], res.penalty[s], res.pred[s]], axis=1)
+    assert got.tolist() == [list(labels[u]) for u in order]
+
+
+@pytest.mark.parametrize("conn", [8, 4])
+def test_search_whose_queue_fills_up_grows_it_and_settles_the_same(conn):
+    # An open grid (many equal lengths, ties down to the index) and a queue far too small
+    # to start with: the search starts again with larger arrays and matches the reference.
+    from darepro.reference import dijkstra_reference
+
+    rng = np.random.default_rng(41)
+    g = _random_grid(rng, shape=(30, 40), p_free=1.0)
+    g[10:20, 15] = OCCUPIED
+    pen = wall_penalty(clearance(g, 8), 8)
+    ps = PathSearch(g.shape)
+    ps._grow_queue(2)
+    res = ps.search((12, 3), g == FREE, pen, connectivity=conn)
+    assert len(ps._heap_v) > 2
+    order, labels = dijkstra_reference(g == FREE, pen, (12, 3), connectivity=conn)
+    assert len(order) == int((g == FREE).sum())
     assert res.settled.tolist() == order
     s = res.settled
     got = np.stack([res.n_orth[s], res.n_diag[s], res.penalty[s], res.pred[s]], axis=1)

@@ -345,9 +345,11 @@ def _gather_naive(
     epoch: int,
     changes: NDArray[np.int32],
     n_slots: int,
-    out: NDArray[np.uint64],
+    out: NDArray[np.int64],
 ) -> tuple[int, int]:  # pragma: no cover - compiled
-    """Fill ``out`` with the naive footprint of each node, updating cached ones.
+    """Set ``out[i]`` to the row of ``fp_store`` holding node ``i``'s naive footprint.
+
+    Footprints not cached yet are cast; cached ones are brought up to date.
 
     A viewpoint last seen by the previous call (``seen_store[slot] == epoch - 1``) whose
     patch holds no cell of ``changes`` (the occluders that changed since that call, as
@@ -384,8 +386,7 @@ def _gather_naive(
             inside = changes[a1, b1] - changes[a0, b1] - changes[a1, b0] + changes[a0, b0]
             if inside == 0:  # nothing in the patch changed: neither has the footprint
                 seen_store[slot] = epoch
-                for q in range(size):
-                    out[i, q] = fp_store[slot, q]
+                out[i] = slot
                 continue
         _patch_bits(occ_bits, r - or0, c - oc0, p, tmp)
         if slot < 0:
@@ -442,7 +443,7 @@ def _gather_naive(
         seen_store[slot] = epoch
         for q in range(size):
             occ_store[slot, q] = tmp[q]
-            out[i, q] = fp_store[slot, q]
+        out[i] = slot
     return n_slots, walked
 
 
@@ -556,20 +557,15 @@ def _true_batch(
 
 @numba.njit(cache=True)
 def _gather_true(
-    nodes: NDArray[np.int64],
-    slot_of: NDArray[np.int64],
-    fp_store: NDArray[np.uint64],
-    out: NDArray[np.uint64],
+    nodes: NDArray[np.int64], slot_of: NDArray[np.int64], out: NDArray[np.int64]
 ) -> int:  # pragma: no cover - compiled
-    """Copy cached true footprints into ``out``; return the number of nodes not cached."""
+    """Set ``out[i]`` to node ``i``'s row of the store; return the number not cached."""
     missing = 0
     for i in range(nodes.shape[0]):
         slot = slot_of[nodes[i]]
+        out[i] = slot
         if slot < 0:
             missing += 1
-            continue
-        for q in range(fp_store.shape[1]):
-            out[i, q] = fp_store[slot, q]
     return missing
 
 
@@ -629,10 +625,24 @@ class FootprintCache:
             seen[: self._n] = self._seen[: self._n]
         self._fp, self._occ, self._stops, self._seen = fp, occ, stops, seen
 
+    @property
+    def store(self) -> NDArray[np.uint64]:
+        """The footprints, one row of patch row words per cached viewpoint.
+
+        Rows are what :meth:`true_rows` and :meth:`naive_rows` return; the array is replaced
+        when the store grows, so read it after those calls.
+        """
+        return self._fp
+
     def true(self, nodes: NDArray[np.int64]) -> NDArray[np.uint64]:
         """Footprints of the real scans from cells ``nodes`` (flat indices), each computed once."""
-        out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
-        if _gather_true(nodes, self._slot_of, self._fp, out):
+        rows = self.true_rows(nodes)  # first: it may grow the store
+        return self._fp[rows]
+
+    def true_rows(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Rows of :attr:`store` holding the true footprints of cells ``nodes`` (flat)."""
+        out = np.empty(len(nodes), dtype=np.int64)
+        if _gather_true(nodes, self._slot_of, out):
             new = np.unique(nodes[self._slot_of[nodes] < 0])
             while self._n + len(new) > len(self._fp):
                 self._grow(2 * len(self._fp))
@@ -671,7 +681,7 @@ class FootprintCache:
             self._slot_of[new] = np.arange(self._n, self._n + len(new))
             self._n += len(new)
             self.computed += len(new)
-            _gather_true(nodes, self._slot_of, self._fp, out)
+            _gather_true(nodes, self._slot_of, out)
         return out
 
     def naive(
@@ -685,7 +695,21 @@ class FootprintCache:
         ``occluders`` is the full grid's occluder mask, or the part of it from row and
         column ``origin`` on that holds every cell within :attr:`radius` of the nodes.
         """
-        out = np.zeros((len(nodes), 2 * self.radius + 1), dtype=np.uint64)
+        rows = self.naive_rows(nodes, occluders, origin)
+        return self._fp[rows]
+
+    def naive_rows(
+        self,
+        nodes: NDArray[np.int64],
+        occluders: NDArray[np.bool_],
+        origin: tuple[int, int] = (0, 0),
+    ) -> NDArray[np.int64]:
+        """Rows of :attr:`store` holding the naive footprints of ``nodes``; as :meth:`naive`.
+
+        Calls are expected in plan order: a viewpoint seen by the previous call whose patch
+        has no changed occluder since is not read again.
+        """
+        out = np.empty(len(nodes), dtype=np.int64)
         rng = self.sensor.max_range_m / self.frame.cell_size
         t = ray_table(self.sensor.n_rays, self.theta0, rng, self.radius)
         occ_bits = pack_rows(occluders)
@@ -771,7 +795,10 @@ def occluders_of(
 
 
 def tree_of_paths(
-    pred: NDArray[np.int64], source: int, goals: NDArray[np.int64]
+    pred: NDArray[np.int64],
+    source: int,
+    goals: NDArray[np.int64],
+    index: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64]]:
     """Return the union of the paths from ``source`` to ``goals`` as a tree.
 
@@ -782,6 +809,8 @@ def tree_of_paths(
     source : int
     goals : ndarray of shape (K,), int64
         Settled flat indices.
+    index : ndarray of shape (N,), int64, optional
+        Work array, all -1, returned all -1 again (saves allocating one per call).
 
     Returns
     -------
@@ -794,9 +823,12 @@ def tree_of_paths(
         Index into ``nodes`` of each goal.
 
     """
-    index = np.full(pred.shape[0], -1, dtype=np.int64)
+    if index is None:
+        index = np.full(pred.shape[0], -1, dtype=np.int64)
     nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
-    return nodes, parent, is_goal, index[goals]
+    goal_node = index[goals]
+    index[nodes] = -1
+    return nodes, parent, is_goal, goal_node
 
 
 @numba.njit(cache=True)
@@ -845,6 +877,7 @@ def tree_gains(
     footprints: NDArray[np.uint64],
     unknown: NDArray[np.uint64],
     stride: int,
+    footprint_row: NDArray[np.int64] | None = None,
 ) -> NDArray[np.int64]:
     """Return the gain (cells) of the path to every goal node of a tree.
 
@@ -856,13 +889,16 @@ def tree_gains(
         Nodes whose footprint is given (sampled path cells and goals).
     rows, cols : ndarray of shape (M,), int64
         Each node's cell in region coordinates.
-    footprints : ndarray of shape (M, 2P+1), uint64
-        Row words of each node's footprint (zero where ``use`` is False).
+    footprints : ndarray of shape (F, 2P+1), uint64
+        Row words of footprints: node ``i``'s is row ``footprint_row[i]`` (only read where
+        ``use`` is True).
     unknown : ndarray of shape (R, W64), uint64
         Unknown cells of the region, bit-packed by row (64 columns per word).
     stride : int
         A node contributes to its descendants when ``depth % stride == 0`` (and depth > 0);
         a goal always counts for itself.
+    footprint_row : ndarray of shape (M,), int64, optional
+        Default: row ``i`` for node ``i`` (``F == M``).
 
     Returns
     -------
@@ -875,6 +911,7 @@ def tree_gains(
     start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     order = np.argsort(parent[1:], kind="stable") + 1
     out = np.full(m, -1, dtype=np.int64)
+    fp_row = np.arange(m, dtype=np.int64) if footprint_row is None else footprint_row
     _tree_gain_kernel(
         start,
         order.astype(np.int64),
@@ -884,6 +921,7 @@ def tree_gains(
         rows,
         cols,
         footprints,
+        fp_row,
         unknown,
         stride,
         out,
@@ -971,6 +1009,7 @@ def _tree_gain_kernel(
     rows: NDArray[np.int64],
     cols: NDArray[np.int64],
     footprints: NDArray[np.uint64],
+    fp_row: NDArray[np.int64],
     unknown: NDArray[np.uint64],
     stride: int,
     out: NDArray[np.int64],
@@ -1000,7 +1039,15 @@ def _tree_gain_kernel(
             sampled = depth[v] > 0 and depth[v] % stride == 0 and use[v]
             if sampled:
                 g, top = _apply(
-                    footprints[v], rows[v], cols[v], p, unknown, union, undo_idx, undo_val, top
+                    footprints[fp_row[v]],
+                    rows[v],
+                    cols[v],
+                    p,
+                    unknown,
+                    union,
+                    undo_idx,
+                    undo_val,
+                    top,
                 )
                 gain += g
             if is_goal[v]:
@@ -1009,7 +1056,15 @@ def _tree_gain_kernel(
                 else:
                     t0 = top
                     g, top = _apply(
-                        footprints[v], rows[v], cols[v], p, unknown, union, undo_idx, undo_val, top
+                        footprints[fp_row[v]],
+                        rows[v],
+                        cols[v],
+                        p,
+                        unknown,
+                        union,
+                        undo_idx,
+                        undo_val,
+                        top,
                     )
                     out[v] = gain + g
                     _restore(union, undo_idx, undo_val, top, t0)

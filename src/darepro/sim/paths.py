@@ -275,12 +275,29 @@ class SearchResult:
         return np.stack([flat // self.width, flat % self.width], axis=1)
 
 
+BUCKETS_PER_CELL = 32
+"""Width of the search's distance buckets: 1/32 cell (see :class:`PathSearch`)."""
+
+_RING = 64
+"""Buckets the search keeps at once; a power of two above ``sqrt(2) * BUCKETS_PER_CELL + 1``,
+the widest span of pending distances (no step is longer than sqrt 2)."""
+
+
 class PathSearch:
     """Dijkstra searches on one grid size, reusing work arrays between searches.
 
     Each search costs time in proportion to the cells it settles, not to the grid, because
     arrays are stamped rather than cleared. Results of a search stay valid until the next
     (a later read raises :class:`StaleSearchError`; see :class:`SearchResult`).
+
+    The priority queue is a ring of distance buckets, :data:`BUCKETS_PER_CELL` to a cell,
+    and a binary heap for the current bucket only. Every step is at least one cell long,
+    so when a bucket comes up no cell in it can still improve (the tie-breaking penalty
+    included, since an equal-length path ends with a step from an earlier bucket too): its
+    cells go into the heap, which orders them by the full label ``(length, penalty,
+    index)``. A step that rounding puts into the current bucket goes into the heap
+    directly. Cells thus settle in exactly the order of a single heap, at a fraction of its
+    cost, since the heap never holds more than one bucket.
     """
 
     def __init__(self, shape: tuple[int, int]) -> None:
@@ -290,14 +307,21 @@ class PathSearch:
         self._n_diag = np.zeros(n, dtype=np.int32)
         self._pen = np.zeros(n, dtype=np.int64)
         self._pred = np.full(n, -1, dtype=np.int64)
-        self._seen = np.zeros(n, dtype=np.int64)
-        self._done = np.zeros(n, dtype=np.int64)
+        self._state = np.zeros(n, dtype=np.int64)  # 2 * stamp: reached, + 1: settled
+        self._mark = np.zeros(n, dtype=np.int64)  # (stamp, bucket) a cell was heaped for
         self._settled = np.zeros(n, dtype=np.int64)
-        # Indexed binary heap: each unsettled cell at most once, its key lowered in place.
         self._dist = np.zeros(n, dtype=np.float64)
-        self._heap = np.zeros(n, dtype=np.int64)
-        self._pos = np.zeros(n, dtype=np.int64)
+        self._ring = np.zeros(_RING, dtype=np.int64)
+        self._grow_queue(max(64, n // 8))
         self._stamp = 0
+
+    def _grow_queue(self, cap: int) -> None:
+        """(Re)allocate the heap (inline keys) and the bucket entries' pool."""
+        self._heap_d = np.zeros(cap, dtype=np.float64)
+        self._heap_p = np.zeros(cap, dtype=np.int64)
+        self._heap_v = np.zeros(cap, dtype=np.int64)
+        self._pool_cell = np.zeros(2 * cap, dtype=np.int64)
+        self._pool_next = np.zeros(2 * cap, dtype=np.int64)
 
     def search(
         self,
@@ -347,33 +371,42 @@ class PathSearch:
         tgt = targets.ravel() if targets is not None else np.zeros(0, dtype=np.bool_)
         stop = stop_mask.ravel() if stop_mask is not None else tgt
         src = source[0] * w + source[1]
-        self._stamp += 1
-        n_settled = _dijkstra_kernel(
-            passable.ravel(),
-            penalty.ravel(),
-            stop,
-            w,
-            max(r0, 0),
-            min(r1, h),
-            max(c0, 0),
-            min(c1, w),
-            src,
-            stop_after,
-            max_length,
-            self._stamp,
-            self._n_orth,
-            self._n_diag,
-            self._pen,
-            self._pred,
-            self._seen,
-            self._done,
-            self._settled,
-            self._dist,
-            self._heap,
-            self._pos,
-            NEIGHBOURS_8,
-            8 if connectivity == 8 else 4,
-        )
+        while True:
+            self._stamp += 1
+            n_settled = _dijkstra_kernel(
+                passable.ravel(),
+                penalty.ravel(),
+                stop,
+                w,
+                max(r0, 0),
+                min(r1, h),
+                max(c0, 0),
+                min(c1, w),
+                src,
+                stop_after,
+                max_length,
+                self._stamp,
+                self._n_orth,
+                self._n_diag,
+                self._pen,
+                self._pred,
+                self._state,
+                self._mark,
+                self._settled,
+                self._dist,
+                self._heap_d,
+                self._heap_p,
+                self._heap_v,
+                self._ring,
+                self._pool_cell,
+                self._pool_next,
+                NEIGHBOURS_8,
+                8 if connectivity == 8 else 4,
+                float(BUCKETS_PER_CELL),
+            )
+            if n_settled >= 0:
+                break
+            self._grow_queue(2 * len(self._heap_v))  # the queue filled up: again, larger
         settled = self._settled[:n_settled].copy()
         found = settled[tgt[settled]] if targets is not None else np.zeros(0, dtype=np.int64)
         return SearchResult(
@@ -391,18 +424,39 @@ class PathSearch:
 
 @numba.njit(cache=True, inline="always")
 def _before(
-    dist: NDArray[np.float64], pen: NDArray[np.int64], a: int, b: int
+    da: float, pa: int, va: int, db: float, pb: int, vb: int
 ) -> bool:  # pragma: no cover - compiled
-    """Whether cell ``a``'s label comes before cell ``b``'s: (length, penalty, index)."""
-    da = dist[a]
-    db = dist[b]
+    """Whether label ``(da, pa, va)`` comes before ``(db, pb, vb)``: length, penalty, index."""
     if da != db:
         return da < db
-    pa = pen[a]
-    pb = pen[b]
     if pa != pb:
         return pa < pb
-    return a < b
+    return va < vb
+
+
+@numba.njit(cache=True, inline="always")
+def _heap_push(
+    hd: NDArray[np.float64],
+    hp: NDArray[np.int64],
+    hv: NDArray[np.int64],
+    size: int,
+    d: float,
+    p: int,
+    v: int,
+) -> None:  # pragma: no cover - compiled
+    """Sift label ``(d, p, v)`` up from position ``size`` (the caller counts it in)."""
+    i = size
+    while i > 0:
+        q = (i - 1) >> 1
+        if not _before(d, p, v, hd[q], hp[q], hv[q]):
+            break
+        hd[i] = hd[q]
+        hp[i] = hp[q]
+        hv[i] = hv[q]
+        i = q
+    hd[i] = d
+    hp[i] = p
+    hv[i] = v
 
 
 @numba.njit(cache=True)
@@ -423,59 +477,113 @@ def _dijkstra_kernel(
     n_diag: NDArray[np.int32],
     pen: NDArray[np.int64],
     pred: NDArray[np.int64],
-    seen: NDArray[np.int64],
-    done: NDArray[np.int64],
+    state: NDArray[np.int64],
+    mark: NDArray[np.int64],
     settled: NDArray[np.int64],
     dist: NDArray[np.float64],
-    heap: NDArray[np.int64],
-    pos: NDArray[np.int64],
+    hd: NDArray[np.float64],
+    hp: NDArray[np.int64],
+    hv: NDArray[np.int64],
+    ring: NDArray[np.int64],
+    pool_cell: NDArray[np.int64],
+    pool_next: NDArray[np.int64],
     nbr: NDArray[np.int64],
     n_nbr: int,
+    per_cell: float,
 ) -> int:  # pragma: no cover - compiled
-    """Return the number of settled cells.
+    """Return the number of settled cells, or -1 if the queue's arrays filled up.
 
-    The queue is a binary heap of cells, each at most once, ordered by the label
-    ``(dist, pen, index)``; an improved label moves its cell up in place (decrease-key).
-    Labels are unique (the index), so cells settle in exactly increasing label order, the
-    order :func:`darepro.reference.dijkstra_reference` defines.
+    Cells settle in exactly increasing label order ``(dist, pen, index)``, the order
+    :func:`darepro.reference.dijkstra_reference` defines (see :class:`PathSearch` for the
+    queue). Bucket ``k`` holds distances in ``[k, k + 1) / per_cell``; ``ring[k % R]``
+    heads a linked list of the cells pushed into it (``pool_cell``, ``pool_next``), some
+    stale: a cell counts in bucket ``k`` only if its current distance is there, it is not
+    settled, and it was not heaped for ``k`` already (``mark``). Heap entries carry their
+    label, so an entry whose cell improved since (or settled) is skipped when popped.
     """
     sqrt2 = math.sqrt(2.0)
     use_stop = stop.shape[0] > 0
+    reached = 2 * stamp
+    done = reached + 1
+    mask = ring.shape[0] - 1
+    cap = hv.shape[0]
+    pool_cap = pool_cell.shape[0]
+    mark_base = stamp << 32
+    offset = np.empty(8, dtype=np.int64)
+    for k in range(n_nbr):
+        offset[k] = nbr[k, 0] * w + nbr[k, 1]
+    for q in range(ring.shape[0]):
+        ring[q] = -1
     n_orth[src] = 0
     n_diag[src] = 0
     pen[src] = 0
     pred[src] = src
-    seen[src] = stamp
+    state[src] = reached
     dist[src] = 0.0
-    heap[0] = src
-    pos[src] = 0
+    hd[0] = 0.0
+    hp[0] = 0
+    hv[0] = src
     size = 1
+    cur = 0  # the bucket the heap holds
+    pending = 0  # pool entries in later buckets
+    n_pool = 0
     n_settled = 0
     n_found = 0
-    while size > 0:
-        u = heap[0]
+    while True:
+        if size == 0:
+            if pending == 0:
+                break
+            while True:  # the next bucket with entries; its labels are final
+                cur += 1
+                if ring[cur & mask] >= 0:
+                    break
+            e = ring[cur & mask]
+            ring[cur & mask] = -1
+            key = mark_base | cur
+            while e >= 0:
+                pending -= 1
+                v = pool_cell[e]
+                e = pool_next[e]
+                if state[v] == done or mark[v] == key:
+                    continue
+                dv = dist[v]
+                if int(dv * per_cell) != cur:
+                    continue  # improved into an earlier bucket since it was pushed here
+                if size >= cap:
+                    return -1
+                mark[v] = key
+                _heap_push(hd, hp, hv, size, dv, pen[v], v)
+                size += 1
+            continue
+        u = hv[0]
+        du = hd[0]
+        pu = hp[0]
         size -= 1
-        if size > 0:  # move the last cell to the root and sift it down
-            x = heap[size]
+        if size > 0:  # move the last entry to the root and sift it down
+            xd = hd[size]
+            xp = hp[size]
+            xv = hv[size]
             i = 0
             while True:
                 m = 2 * i + 1
                 if m >= size:
                     break
-                if m + 1 < size and _before(dist, pen, heap[m + 1], heap[m]):
+                if m + 1 < size and _before(hd[m + 1], hp[m + 1], hv[m + 1], hd[m], hp[m], hv[m]):
                     m += 1
-                y = heap[m]
-                if not _before(dist, pen, y, x):
+                if not _before(hd[m], hp[m], hv[m], xd, xp, xv):
                     break
-                heap[i] = y
-                pos[y] = i
+                hd[i] = hd[m]
+                hp[i] = hp[m]
+                hv[i] = hv[m]
                 i = m
-            heap[i] = x
-            pos[x] = i
-        du = dist[u]
+            hd[i] = xd
+            hp[i] = xp
+            hv[i] = xv
+        if state[u] == done or du != dist[u] or pu != pen[u]:
+            continue  # a stale entry
         if du > max_length:
             break
-        done[u] = stamp
+        state[u] = done
         settled[n_settled] = u
         n_settled += 1
         if use_stop and stop[u]:
@@ -484,44 +592,50 @@ def _dijkstra_kernel(
                 break
         ur = u // w
         uc = u - ur * w
+        inner = ur > r0 and ur < r1 - 1 and uc > c0 and uc < c1 - 1
         au = n_orth[u]
         bu = n_diag[u]
-        pu = pen[u]
         for k in range(n_nbr):
-            vr = ur + nbr[k, 0]
-            vc = uc + nbr[k, 1]
-            if vr < r0 or vr >= r1 or vc < c0 or vc >= c1:
+            if not inner:
+                vr = ur + nbr[k, 0]
+                vc = uc + nbr[k, 1]
+                if vr < r0 or vr >= r1 or vc < c0 or vc >= c1:
+                    continue
+            v = u + offset[k]
+            if not passable[v]:
                 continue
-            v = vr * w + vc
-            if not passable[v] or done[v] == stamp:
+            sv = state[v]
+            if sv == done:
                 continue
             diag = k >= 4
             a = au + (0 if diag else 1)
             b = bu + (1 if diag else 0)
             dv = a + sqrt2 * b
             pv = pu + penalty[v]
-            if seen[v] == stamp:
+            if sv == reached:
                 old = dist[v]
                 if not (dv < old or (dv == old and pv < pen[v])):
                     continue
-                i = pos[v]
             else:
-                seen[v] = stamp
-                i = size
-                size += 1
+                state[v] = reached
             n_orth[v] = a
             n_diag[v] = b
             pen[v] = pv
             pred[v] = u
             dist[v] = dv
-            while i > 0:  # sift up: the label only decreased
-                q = (i - 1) >> 1
-                y = heap[q]
-                if not _before(dist, pen, v, y):
-                    break
-                heap[i] = y
-                pos[y] = i
-                i = q
-            heap[i] = v
-            pos[v] = i
+            bucket = int(dv * per_cell)
+            if bucket == cur:  # rounding: still this bucket
+                if size >= cap:
+                    return -1
+                _heap_push(hd, hp, hv, size, dv, pv, v)
+                size += 1
+            else:
+                if n_pool >= pool_cap:
+                    return -1
+                slot = bucket & mask
+                pool_cell[n_pool] = v
+                pool_next[n_pool] = ring[slot]
+                ring[slot] = n_pool
+                n_pool += 1
+                pending += 1
     return n_settled

@@ -269,23 +269,35 @@ def gains_along_paths(
         goal_node = np.arange(1, k + 1, dtype=np.int64)
         depth = np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64)
     else:
-        nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
+        index = ctx.services.cache.get("ig_tree_index")
+        if index is None:
+            index = ctx.services.cache["ig_tree_index"] = np.full(h * w, -1, dtype=np.int64)
+        nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals, index)
         depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
     rr, cc = nodes // w, nodes % w
     use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
     r0, r1 = max(0, int(rr.min()) - p), min(h, int(rr.max()) + p + 1)
     c0, c1 = max(0, int(cc.min()) - p), min(w, int(cc.max()) + p + 1)
     unknown = pack_rows(m.grid[r0:r1, c0:c1] == UNKNOWN)
-    fps = np.zeros((len(nodes), 2 * p + 1), dtype=np.uint64)
+    fp_row = np.zeros(len(nodes), dtype=np.int64)  # (the rows of unused nodes are not read)
     used = np.flatnonzero(use)
     if params.gain == "true":
-        fps[used] = cache.true(nodes[used])
+        fp_row[used] = cache.true_rows(nodes[used])
     else:
         # Rays from the nodes stay within p cells of them: the region is all they read.
         occ = occluders_of(m.grid, view.predicted_grid, view.window.bounds, (r0, r1, c0, c1))
-        fps[used] = cache.naive(nodes[used], occ, (r0, c0))
+        fp_row[used] = cache.naive_rows(nodes[used], occ, (r0, c0))
     out = tree_gains(
-        parent, depth, is_goal, use, rr - r0, cc - c0, fps, unknown, params.path_stride
+        parent,
+        depth,
+        is_goal,
+        use,
+        rr - r0,
+        cc - c0,
+        cache.store,
+        unknown,
+        params.path_stride,
+        fp_row,
     )
     return out[goal_node]
 
