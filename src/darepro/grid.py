@@ -80,6 +80,12 @@ class GridFrame:
             the cell above/right of it. Points outside the grid give indices outside it.
 
         """
+        if type(xy) is np.ndarray and xy.shape == (2,) and xy.dtype == np.float64:
+            x, y = float(xy[0]), float(xy[1])  # one point (the episode's hot path)
+            if math.isfinite(x) and math.isfinite(y):
+                col1 = math.floor((x - self.origin_xy[0]) / self.cell_size)
+                row1 = math.floor((y - self.origin_xy[1]) / self.cell_size)
+                return np.array([row1, col1], dtype=np.int64)
         p = np.asarray(xy, dtype=np.float64)
         col = np.floor((p[..., 0] - self.origin_xy[0]) / self.cell_size)
         row = np.floor((p[..., 1] - self.origin_xy[1]) / self.cell_size)
@@ -99,6 +105,15 @@ class GridFrame:
             ``(x, y)`` of each cell's centre.
 
         """
+        if (type(rc) is tuple and len(rc) == 2) or (type(rc) is np.ndarray and rc.shape == (2,)):
+            # One cell (the episode's hot path): the same float operations on scalars.
+            r1, c1 = float(rc[0]), float(rc[1])
+            return np.array(
+                [
+                    self.origin_xy[0] + (c1 + 0.5) * self.cell_size,
+                    self.origin_xy[1] + (r1 + 0.5) * self.cell_size,
+                ]
+            )
         c = np.asarray(rc, dtype=np.float64)
         x = self.origin_xy[0] + (c[..., 1] + 0.5) * self.cell_size
         y = self.origin_xy[1] + (c[..., 0] + 0.5) * self.cell_size

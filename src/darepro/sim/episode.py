@@ -274,7 +274,8 @@ class Episode:
                     plans += 1
                     fallbacks += int(decision.fallback)
                     goal = decision.goal
-                    path = [(int(r), int(c)) for r, c in decision.path[:0:-1]]  # reversed
+                    steps_back = np.asarray(decision.path, dtype=np.int64)[:0:-1].tolist()
+                    path = [(r, c) for r, c in steps_back]  # reversed
                     if line_of_sight:
                         waypoints = _line_of_sight_waypoints(
                             pos, decision.path, frame, walls, proto.waypoint_spacing_cells

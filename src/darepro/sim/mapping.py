@@ -167,10 +167,12 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
 
     """
     rc = frame.cell_of(scan.origin_xy)
-    off = scan.origin_xy - frame.center_of(rc)
-    if np.abs(off).max() > 1e-9:  # off a cell centre (line-of-sight motion)
+    centre = frame.center_of(rc)
+    off_x = float(scan.origin_xy[0] - centre[0])
+    off_y = float(scan.origin_xy[1] - centre[1])
+    if max(abs(off_x), abs(off_y)) > 1e-9:  # off a cell centre (line-of-sight motion)
         table = certification_table(
-            frame.cell_size, scan.n_rays, scan.theta0, scan.max_range, float(off[0]), float(off[1])
+            frame.cell_size, scan.n_rays, scan.theta0, scan.max_range, off_x, off_y
         )
     else:
         table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)

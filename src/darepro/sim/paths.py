@@ -267,12 +267,7 @@ class SearchResult:
     def path_to(self, idx: int) -> NDArray[np.int64]:
         """Return the cells ``(row, col)`` from the source to settled cell ``idx``, shape (K, 2)."""
         self._check()
-        pred = self._pred
-        out = [int(idx)]
-        while out[-1] != self.source:
-            out.append(int(pred[out[-1]]))
-        flat = np.array(out[::-1], dtype=np.int64)
-        return np.stack([flat // self.width, flat % self.width], axis=1)
+        return _path_kernel(self._pred, self.source, int(idx), self.width)
 
 
 BUCKETS_PER_CELL = 32
@@ -420,6 +415,25 @@ class PathSearch:
             targets_found=found,
             owner=self,
         )
+
+
+@numba.njit(cache=True)
+def _path_kernel(
+    pred: NDArray[np.int64], source: int, idx: int, width: int
+) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """Follow predecessors from ``idx`` back to ``source``; return the cells in path order."""
+    n = 1
+    v = idx
+    while v != source:
+        v = pred[v]
+        n += 1
+    out = np.empty((n, 2), dtype=np.int64)
+    v = idx
+    for i in range(n - 1, -1, -1):
+        out[i, 0] = v // width
+        out[i, 1] = v - (v // width) * width
+        v = pred[v]
+    return out
 
 
 @numba.njit(cache=True, inline="always")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -142,15 +143,13 @@ class RobotMap:
         rr, rc = robot
         nr0, nr1 = max(rr - 1, 0), min(rr + 2, h)
         nc0, nc1 = max(rc - 1, 0), min(rc + 2, w)
-        nb = self.grid[nr0:nr1, nc0:nc1] == UNKNOWN
-        nb &= ~self.unobservable[nr0:nr1, nc0:nc1]
-        n_unobs = int(nb.sum())
-        self.unobservable[nr0:nr1, nc0:nc1] |= nb
+        n_unobs = _mark_unobservable(self.grid, self.unobservable, nr0, nr1, nc0, nc1)
 
-        boxes = [_bbox(np.concatenate([free_cells, occ_cells], axis=0))]
+        changed = _bounds(free_cells, occ_cells)
+        free_box = _bounds(free_cells, free_cells[:0])
+        boxes = [changed]
         if n_unobs:
             boxes.append((nr0, nr1, nc0, nc1))
-        free_box = _bbox(free_cells)
         if turned is not None and len(turned):
             boxes.append(_bbox(turned))
             free_box = _union([free_box, _bbox(turned)])
@@ -184,6 +183,44 @@ class RobotMap:
         full = wall_penalty(clearance(self.grid, self.clearance_cap), self.clearance_cap)
         if not np.array_equal(full, self.penalty):
             raise RuntimeError("wall penalty out of step with the grid")
+
+
+@numba.njit(cache=True)
+def _mark_unobservable(
+    grid: NDArray[np.uint8], unobservable: NDArray[np.bool_], r0: int, r1: int, c0: int, c1: int
+) -> int:  # pragma: no cover - compiled
+    """Mark the unknown cells of the box unobservable; return how many were not already."""
+    n = 0
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            if grid[r, c] == UNKNOWN and not unobservable[r, c]:
+                unobservable[r, c] = True
+                n += 1
+    return n
+
+
+def _bounds(a: NDArray[np.int64], b: NDArray[np.int64]) -> tuple[int, int, int, int] | None:
+    """Half-open bounds of the cells of ``a`` and ``b`` together, None if there are none."""
+    if len(a) == 0 and len(b) == 0:
+        return None
+    r0, r1, c0, c1 = _bounds_kernel(a, b)
+    return (r0, r1, c0, c1)
+
+
+@numba.njit(cache=True)
+def _bounds_kernel(
+    a: NDArray[np.int64], b: NDArray[np.int64]
+) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
+    r0 = c0 = np.iinfo(np.int64).max
+    r1 = c1 = np.iinfo(np.int64).min
+    for i in range(a.shape[0] + b.shape[0]):
+        r = a[i, 0] if i < a.shape[0] else b[i - a.shape[0], 0]
+        c = a[i, 1] if i < a.shape[0] else b[i - a.shape[0], 1]
+        r0 = min(r0, r)
+        r1 = max(r1, r + 1)
+        c0 = min(c0, c)
+        c1 = max(c1, c + 1)
+    return r0, r1, c0, c1
 
 
 def _bbox(cells: NDArray[np.int64]) -> tuple[int, int, int, int] | None:
