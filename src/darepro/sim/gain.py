@@ -1037,35 +1037,16 @@ def _tree_gain_kernel(
             mark[sp] = top
             gain_before[sp] = gain
             sampled = depth[v] > 0 and depth[v] % stride == 0 and use[v]
+            fp = footprints[fp_row[v]]  # (only read where use[v])
             if sampled:
-                g, top = _apply(
-                    footprints[fp_row[v]],
-                    rows[v],
-                    cols[v],
-                    p,
-                    unknown,
-                    union,
-                    undo_idx,
-                    undo_val,
-                    top,
-                )
+                g, top = _apply(fp, rows[v], cols[v], p, unknown, union, undo_idx, undo_val, top)
                 gain += g
             if is_goal[v]:
                 if sampled or not use[v]:
                     out[v] = gain
                 else:
                     t0 = top
-                    g, top = _apply(
-                        footprints[fp_row[v]],
-                        rows[v],
-                        cols[v],
-                        p,
-                        unknown,
-                        union,
-                        undo_idx,
-                        undo_val,
-                        top,
-                    )
+                    g, top = _apply(fp, rows[v], cols[v], p, unknown, union, undo_idx, undo_val, t0)
                     out[v] = gain + g
                     _restore(union, undo_idx, undo_val, top, t0)
                     top = t0
