@@ -175,3 +175,13 @@ def test_search_whose_queue_fills_up_grows_it_and_settles_the_same(conn):
     s = res.settled
     got = np.stack([res.n_orth[s], res.n_diag[s], res.penalty[s], res.pred[s]], axis=1)
     assert got.tolist() == [list(labels[u]) for u in order]
+
+
+def test_bucket_ring_holds_every_pending_distance():
+    # Pending distances span at most one step (sqrt 2 cells) beyond the current bucket, so
+    # the ring must hold more buckets than that span covers, and be a power of two (masking).
+    from darepro.sim import paths
+
+    ring = paths._RING
+    assert ring & (ring - 1) == 0
+    assert ring > math.sqrt(2.0) * paths.BUCKETS_PER_CELL + 2
