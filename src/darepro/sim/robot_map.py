@@ -145,14 +145,14 @@ class RobotMap:
         nc0, nc1 = max(rc - 1, 0), min(rc + 2, w)
         n_unobs = _mark_unobservable(self.grid, self.unobservable, nr0, nr1, nc0, nc1)
 
-        changed = _bounds(free_cells, occ_cells)
-        free_box = _bounds(free_cells, free_cells[:0])
-        boxes = [changed]
+        free_box = _bbox(free_cells)
+        boxes = [free_box, _bbox(occ_cells)]
         if n_unobs:
             boxes.append((nr0, nr1, nc0, nc1))
         if turned is not None and len(turned):
-            boxes.append(_bbox(turned))
-            free_box = _union([free_box, _bbox(turned)])
+            turned_box = _bbox(turned)
+            boxes.append(turned_box)
+            free_box = _union([free_box, turned_box])
         box = _union(boxes)
         if box is not None:
             self.n_frontier += update_frontiers(
@@ -199,36 +199,24 @@ def _mark_unobservable(
     return n
 
 
-def _bounds(a: NDArray[np.int64], b: NDArray[np.int64]) -> tuple[int, int, int, int] | None:
-    """Half-open bounds of the cells of ``a`` and ``b`` together, None if there are none."""
-    if len(a) == 0 and len(b) == 0:
-        return None
-    r0, r1, c0, c1 = _bounds_kernel(a, b)
-    return (r0, r1, c0, c1)
-
-
-@numba.njit(cache=True)
-def _bounds_kernel(
-    a: NDArray[np.int64], b: NDArray[np.int64]
-) -> tuple[int, int, int, int]:  # pragma: no cover - compiled
-    r0 = c0 = np.iinfo(np.int64).max
-    r1 = c1 = np.iinfo(np.int64).min
-    for i in range(a.shape[0] + b.shape[0]):
-        r = a[i, 0] if i < a.shape[0] else b[i - a.shape[0], 0]
-        c = a[i, 1] if i < a.shape[0] else b[i - a.shape[0], 1]
-        r0 = min(r0, r)
-        r1 = max(r1, r + 1)
-        c0 = min(c0, c)
-        c1 = max(c1, c + 1)
-    return r0, r1, c0, c1
-
-
 def _bbox(cells: NDArray[np.int64]) -> tuple[int, int, int, int] | None:
     """Half-open bounds ``(r0, r1, c0, c1)`` of cells ``(K, 2)``, None if there are none."""
     if len(cells) == 0:
         return None
-    lo, hi = cells.min(axis=0), cells.max(axis=0) + 1
-    return (int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
+    r0, r1, c0, c1 = _bbox_kernel(cells)
+    return (r0, r1, c0, c1)
+
+
+@numba.njit(cache=True)
+def _bbox_kernel(cells: NDArray[np.int64]) -> tuple[int, int, int, int]:  # pragma: no cover
+    r0, c0 = cells[0, 0], cells[0, 1]
+    r1, c1 = r0 + 1, c0 + 1
+    for i in range(1, cells.shape[0]):
+        r0 = min(r0, cells[i, 0])
+        r1 = max(r1, cells[i, 0] + 1)
+        c0 = min(c0, cells[i, 1])
+        c1 = max(c1, cells[i, 1] + 1)
+    return r0, r1, c0, c1
 
 
 def _union(
