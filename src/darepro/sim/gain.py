@@ -1018,13 +1018,15 @@ def _tree_gain_kernel(
     p = footprints.shape[1] // 2
     union = np.zeros_like(unknown)
     cap = m * footprints.shape[1] * 2 + 16
-    undo_idx = np.zeros(cap, dtype=np.int64)
-    undo_val = np.zeros(cap, dtype=np.uint64)
-    # explicit DFS stack: node, state (0 = enter, 1 = exit), undo mark, gain before
-    stack_node = np.zeros(m, dtype=np.int64)
-    stack_child = np.zeros(m, dtype=np.int64)
-    mark = np.zeros(m, dtype=np.int64)
-    gain_before = np.zeros(m, dtype=np.int64)
+    # Every entry below is written before it is read, so none is zeroed first: the undo
+    # log alone is about 2 MB a plan, and zeroing it took a sixth of the kernel's time.
+    undo_idx = np.empty(cap, dtype=np.int64)
+    undo_val = np.empty(cap, dtype=np.uint64)
+    # explicit DFS stack: node, next child, undo mark, gain before
+    stack_node = np.empty(m, dtype=np.int64)
+    stack_child = np.empty(m, dtype=np.int64)
+    mark = np.empty(m, dtype=np.int64)
+    gain_before = np.empty(m, dtype=np.int64)
     top = 0
     gain = 0
     sp = 0
