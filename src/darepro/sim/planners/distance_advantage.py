@@ -114,13 +114,13 @@ def _argmax_distance_advantage(
     else:
         return branch_and_bound_plain(graph, cells, d_robot, upper, reach)
     k = len(cells)
-    in_r = np.isfinite(reach)
-    x = reach[in_r]
-    a = reach[cells[:, 0], cells[:, 1]]
     pw = graph._width
-    r_idx = (np.flatnonzero(in_r.ravel()) // reach.shape[1] + 1) * pw
-    r_idx += np.flatnonzero(in_r.ravel()) % reach.shape[1] + 1
-    cells_p = (cells[:, 0] + 1) * pw + cells[:, 1] + 1
+    # R's distances from the robot and padded indices, row-major (the order of reach[in_r])
+    x = np.empty(reach.size, dtype=np.float64)
+    r_idx = np.empty(reach.size, dtype=np.int64)
+    n = _reachable_cells(reach, pw, x, r_idx)
+    a = reach[cells[:, 0], cells[:, 1]]
+    cells_p = np.asarray((cells[:, 0] + 1) * pw + cells[:, 1] + 1, dtype=np.int64)
     farness = np.full(k, np.nan)
     evaluated = np.zeros(k, dtype=np.bool_)
     dist = np.empty(graph._passable.shape[0], dtype=np.float64)
@@ -130,12 +130,12 @@ def _argmax_distance_advantage(
         graph._diag,
         graph._buckets,
         dist,
-        cells_p.astype(np.int64),
+        cells_p,
         np.ascontiguousarray(d_robot, dtype=np.float64),
         np.ascontiguousarray(upper, dtype=np.float64),
         a,
-        x,
-        r_idx.astype(np.int64),
+        x[:n],
+        r_idx[:n],
         _BOUND_SLACK,
         farness,
         evaluated,
@@ -143,6 +143,25 @@ def _argmax_distance_advantage(
         restricted,
     )
     return int(best), evaluated, farness
+
+
+@numba.njit(cache=True)
+def _reachable_cells(
+    reach: NDArray[np.float64], pw: int, x: NDArray[np.float64], r_idx: NDArray[np.int64]
+) -> int:  # pragma: no cover - compiled
+    """Write the finite entries of ``reach`` and their padded flat indices (graph width ``pw``).
+
+    Row-major, so ``x[:n]`` is ``reach[np.isfinite(reach)]``; returns ``n``.
+    """
+    n = 0
+    for i in range(reach.shape[0]):
+        for j in range(reach.shape[1]):
+            v = reach[i, j]
+            if v < math.inf:
+                x[n] = v
+                r_idx[n] = (i + 1) * pw + j + 1
+                n += 1
+    return n
 
 
 def branch_and_bound_plain(
