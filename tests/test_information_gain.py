@@ -15,6 +15,7 @@ from darepro.sim.gain import (
     naive_footprint,
     occluders_of,
     pack_rows,
+    pack_rows_plain,
     ray_table,
     tree_gains,
     tree_of_paths,
@@ -212,6 +213,33 @@ def test_tree_gains_equal_the_plain_union_per_path(stride):
     for g, k in zip(goals.tolist(), goal_node.tolist(), strict=True):
         path = [tuple(map(int, c)) for c in res.path_to(g)]
         assert gains[k] == path_gain_reference(path, fp_of, unknown, p, stride)
+
+
+@pytest.mark.parametrize("cols", [0, 1, 37, 63, 64, 65, 128, 130, 200])
+def test_compiled_row_packing_equals_numpy_packbits(cols):
+    rng = np.random.default_rng(cols)
+    for density in (0.0, 0.3, 1.0):
+        mask = rng.random((7, cols)) < density
+        got = pack_rows(mask)
+        assert got.dtype == np.uint64
+        assert np.array_equal(got, pack_rows_plain(mask))
+    # a non-contiguous view packs like its copy
+    wide = rng.random((9, 2 * cols + 1)) < 0.5
+    assert np.array_equal(pack_rows(wide[::2, ::2]), pack_rows_plain(wide[::2, ::2].copy()))
+
+
+def test_children_lists_are_numpy_s_stable_sort_of_the_parents():
+    from darepro.sim.gain import _children
+
+    rng = np.random.default_rng(5)
+    for m in (1, 2, 3, 50, 400):
+        parent = np.concatenate([[-1], [rng.integers(0, i) for i in range(1, m)]]).astype(np.int64)
+        start = np.empty(m + 1, np.int64)
+        order = np.empty(m - 1, np.int64)
+        _children(parent, start, order)
+        counts = np.bincount(parent[1:], minlength=m) if m > 1 else np.zeros(m, np.int64)
+        assert np.array_equal(start, np.concatenate([[0], np.cumsum(counts)]))
+        assert np.array_equal(order, np.argsort(parent[1:], kind="stable") + 1)
 
 
 @pytest.mark.parametrize("gain", ["naive", "true"])

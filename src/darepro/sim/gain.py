@@ -761,11 +761,32 @@ def pack_rows(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
     [[5]]
     """
     rows, cols = mask.shape
+    out = np.empty((rows, (cols + 63) // 64), dtype=np.uint64)
+    _pack_rows_kernel(np.ascontiguousarray(mask, dtype=np.bool_), out)
+    return out
+
+
+def pack_rows_plain(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
+    """:func:`pack_rows` in NumPy (``np.packbits``), the reference of a test."""
+    rows, cols = mask.shape
     words = (cols + 63) // 64
     padded = np.zeros((rows, words * 64), dtype=np.bool_)
     padded[:, :cols] = mask
     packed = np.packbits(padded, axis=1, bitorder="little")
     return packed.view("<u8").astype(np.uint64).reshape(rows, words)
+
+
+@numba.njit(cache=True)
+def _pack_rows_kernel(mask: NDArray[np.bool_], out: NDArray[np.uint64]) -> None:  # pragma: no cover
+    rows, cols = mask.shape
+    one = np.uint64(1)
+    for i in range(rows):
+        for k in range(out.shape[1]):
+            word = np.uint64(0)
+            for j in range(64 * k, min(64 * k + 64, cols)):
+                if mask[i, j]:
+                    word |= one << np.uint64(j - 64 * k)
+            out[i, k] = word
 
 
 def occluders_of(
@@ -907,14 +928,14 @@ def tree_gains(
 
     """
     m = len(parent)
-    counts = np.bincount(parent[1:], minlength=m) if m > 1 else np.zeros(m, np.int64)
-    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    order = np.argsort(parent[1:], kind="stable") + 1
+    start = np.empty(m + 1, dtype=np.int64)
+    order = np.empty(max(m - 1, 0), dtype=np.int64)
+    _children(np.asarray(parent, dtype=np.int64), start, order)
     out = np.full(m, -1, dtype=np.int64)
     fp_row = np.arange(m, dtype=np.int64) if footprint_row is None else footprint_row
     _tree_gain_kernel(
         start,
-        order.astype(np.int64),
+        order,
         depth,
         is_goal,
         use,
@@ -927,6 +948,29 @@ def tree_gains(
         out,
     )
     return out
+
+
+@numba.njit(cache=True)
+def _children(
+    parent: NDArray[np.int64], start: NDArray[np.int64], order: NDArray[np.int64]
+) -> None:  # pragma: no cover - compiled
+    """Children lists of a tree: node ``v``'s are ``order[start[v]:start[v + 1]]``.
+
+    Children in increasing index (a stable counting sort of ``parent[1:]``: what
+    ``np.argsort(parent[1:], kind="stable") + 1`` gives, with ``np.bincount``'s offsets).
+    """
+    m = parent.shape[0]
+    for v in range(m + 1):
+        start[v] = 0
+    for i in range(1, m):
+        start[parent[i] + 1] += 1
+    for v in range(m):
+        start[v + 1] += start[v]
+    fill = start[:m].copy()
+    for i in range(1, m):
+        u = parent[i]
+        order[fill[u]] = i
+        fill[u] += 1
 
 
 @numba.njit(cache=True, inline="always")
