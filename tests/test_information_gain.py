@@ -88,6 +88,38 @@ def test_ray_trie_casts_exactly_the_plain_traversal(seed):
             )
 
 
+@pytest.mark.parametrize(("n_rays", "rng_cells", "p"), [(360, 18.0, 19), (97, 7.5, 9), (8, 3.0, 4)])
+def test_casting_along_the_ray_trie_equals_walking_every_ray(n_rays, rng_cells, p):
+    from darepro.sim.gain import _cast_trie, _union, _walk_all
+
+    rng = np.random.default_rng(n_rays)
+    t = ray_table(n_rays, float(rng.uniform(0, 2 * math.pi)), rng_cells, p)
+    # every ray is in the trie, once per cell it crosses, under the node of that cell
+    assert len(t.trie_rays) == int(t.length.sum())
+    assert len(t.trie_dr) < int(t.length.sum()) or n_rays < 9
+    h, w = 50, 60
+    for density in (0.0, 0.05, 0.3):
+        occ_full = rng.random((h, w)) < density
+        for _ in range(40):
+            r, c = int(rng.integers(-2, h + 2)), int(rng.integers(-2, w + 2))
+            r, c = min(max(r, 0), h - 1), min(max(c, 0), w - 1)  # edges often
+            # occluders given over a box around the patch, as the cache does
+            or0, oc0 = max(0, r - p), max(0, c - p)
+            occ = occ_full[or0 : min(h, r + p + 1), oc0 : min(w, c + p + 1)]
+            want_stops = np.zeros(n_rays, np.uint8)
+            want = np.zeros(2 * p + 1, np.uint64)
+            _walk_all(occ, or0, oc0, h, w, r, c, t.dr, t.dc, t.length, want_stops)
+            _union(t.prefix, t.row_lo, t.row_hi, want_stops, want)
+            stops = np.full(n_rays, 255, np.uint8)
+            got = np.full(2 * p + 1, 7, np.uint64)
+            _cast_trie(
+                occ, or0, oc0, h, w, r, c, p, t.trie_dr, t.trie_dc, t.trie_depth,
+                t.trie_skip, t.trie_ray_start, t.trie_rays, t.length, stops, got,
+            )  # fmt: skip
+            assert np.array_equal(stops, want_stops)
+            assert np.array_equal(got, want)
+
+
 def test_naive_cache_equals_fresh_casts_while_occluders_change():
     """Cached viewpoints walk only the rays through changed cells; the result is the same."""
     w, _ = world_of("pillared_hall")

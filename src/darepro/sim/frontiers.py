@@ -115,7 +115,7 @@ def update_frontiers(
         sub = frontier_mask(grid[e0:e1, f0:f1], unobservable[e0:e1, f0:f1], rule, (e0 + f0) % 2)
     new = sub[a0 - e0 : a1 - e0, b0 - f0 : b1 - f0]
     old = frontier[a0:a1, b0:b1]
-    delta = int(new.sum()) - int(old.sum())
+    delta = int(np.count_nonzero(new)) - int(np.count_nonzero(old))
     frontier[a0:a1, b0:b1] = new
     return delta
 

@@ -123,6 +123,13 @@ class RayTable:
     row_lo, row_hi : ndarray of shape (n_rays,), int64
         Patch rows ``row_lo .. row_hi - 1`` hold every cell of ray ``k`` (and the centre):
         its prefixes' other row words are zero.
+    trie_dr, trie_dc, trie_depth, trie_skip : ndarray of shape (T,), int64
+        The rays as a trie of their cell sequences (rays that cross the same first ``m``
+        cells share ``m`` nodes), in depth-first preorder: node ``i`` is the cell at offset
+        ``(trie_dr[i], trie_dc[i])``, index ``trie_depth[i]`` along each of its rays, and
+        its subtree ends before node ``trie_skip[i]``.
+    trie_ray_start, trie_rays : ndarray of shape (T + 1,) and (sum of lengths,), int64
+        CSR lists of the rays through each node.
 
     """
 
@@ -135,6 +142,62 @@ class RayTable:
     cell_index: NDArray[np.int64]
     row_lo: NDArray[np.int64]
     row_hi: NDArray[np.int64]
+    trie_dr: NDArray[np.int64]
+    trie_dc: NDArray[np.int64]
+    trie_depth: NDArray[np.int64]
+    trie_skip: NDArray[np.int64]
+    trie_ray_start: NDArray[np.int64]
+    trie_rays: NDArray[np.int64]
+
+
+def _ray_trie(
+    dr: NDArray[np.int64], dc: NDArray[np.int64], length: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], ...]:
+    """Build the trie of the rays' cell sequences (see :class:`RayTable`), preorder."""
+    children: list[dict[tuple[int, int], int]] = [{}]  # node 0: the centre (not stored)
+    cell: list[tuple[int, int]] = [(0, 0)]
+    rays: list[list[int]] = [[]]
+    for k in range(dr.shape[0]):
+        node = 0
+        for m in range(int(length[k])):
+            key = (int(dr[k, m]), int(dc[k, m]))
+            nxt = children[node].get(key)
+            if nxt is None:
+                nxt = len(cell)
+                children[node][key] = nxt
+                children.append({})
+                cell.append(key)
+                rays.append([])
+            rays[nxt].append(k)
+            node = nxt
+    order: list[int] = []
+    depth: list[int] = []
+    skip: list[int] = []
+    stack = [(child, 0) for child in reversed(list(children[0].values()))]
+    while stack:
+        node, d = stack.pop()
+        if node < 0:  # the end of the subtree that starts at position ~node
+            skip[~node] = len(order)
+            continue
+        pos = len(order)
+        order.append(node)
+        depth.append(d)
+        skip.append(-1)
+        stack.append((~pos, d))
+        stack.extend((child, d + 1) for child in reversed(list(children[node].values())))
+    t_dr = np.array([cell[v][0] for v in order], dtype=np.int64)
+    t_dc = np.array([cell[v][1] for v in order], dtype=np.int64)
+    counts = np.array([len(rays[v]) for v in order], dtype=np.int64)
+    ray_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    flat = [k for v in order for k in rays[v]]
+    return (
+        t_dr,
+        t_dc,
+        np.array(depth, dtype=np.int64),
+        np.array(skip, dtype=np.int64),
+        ray_start,
+        np.array(flat, dtype=np.int64),
+    )
 
 
 @functools.lru_cache(maxsize=8)
@@ -164,6 +227,7 @@ def ray_table(n_rays: int, theta0: float, max_range_cells: float, p: int) -> Ray
     rows_used = prefix[:, -1, :] != 0  # the full ray's rows (the centre row included)
     row_lo = np.argmax(rows_used, axis=1).astype(np.int64)
     row_hi = (size - np.argmax(rows_used[:, ::-1], axis=1)).astype(np.int64)
+    trie = _ray_trie(dr, dc, length)
     table = RayTable(
         dr,
         dc,
@@ -174,8 +238,9 @@ def ray_table(n_rays: int, theta0: float, max_range_cells: float, p: int) -> Ray
         ms[order].astype(np.int64),
         row_lo,
         row_hi,
+        *trie,
     )
-    for arr in (dr, dc, length, prefix, cell_start, table.cell_ray, table.cell_index):
+    for arr in (dr, dc, length, prefix, cell_start, table.cell_ray, table.cell_index, *trie):
         arr.setflags(write=False)
     row_lo.setflags(write=False)
     row_hi.setflags(write=False)
@@ -251,6 +316,61 @@ def _walk(
         if occ[rr - or0, cc - oc0]:
             return j
     return j
+
+
+@numba.njit(cache=True)
+def _cast_trie(
+    occ: NDArray[np.bool_],
+    or0: int,
+    oc0: int,
+    h: int,
+    w: int,
+    r: int,
+    c: int,
+    p: int,
+    t_dr: NDArray[np.int64],
+    t_dc: NDArray[np.int64],
+    t_depth: NDArray[np.int64],
+    t_skip: NDArray[np.int64],
+    t_ray_start: NDArray[np.int64],
+    t_rays: NDArray[np.int64],
+    length: NDArray[np.int64],
+    stops: NDArray[np.uint8],
+    fp: NDArray[np.uint64],
+) -> None:  # pragma: no cover - compiled
+    """Cast every ray from ``(r, c)`` at once along the ray trie: stops and footprint.
+
+    The same result as :func:`_walk_all` then :func:`_union`: a cell shared by several
+    rays' first cells is read once, and a blocked cell stops every ray through it (its
+    subtree is skipped), so about half as many cells are visited as the rays cross, and the
+    footprint's bits are set as the cells are reached instead of from the prefix table.
+    """
+    one = np.uint64(1)
+    for q in range(fp.shape[0]):
+        fp[q] = np.uint64(0)
+    if length.shape[0] > 0:
+        fp[p] = one << np.uint64(p)  # the centre (every ray's prefix holds it)
+    for k in range(length.shape[0]):
+        stops[k] = length[k]
+    i = 0
+    n = t_dr.shape[0]
+    while i < n:
+        rr = r + t_dr[i]
+        cc = c + t_dc[i]
+        if rr < 0 or cc < 0 or rr >= h or cc >= w:
+            m = t_depth[i]  # outside the grid: the rays through it stop before it
+            for e in range(t_ray_start[i], t_ray_start[i + 1]):
+                stops[t_rays[e]] = m
+            i = t_skip[i]
+            continue
+        fp[t_dr[i] + p] |= one << np.uint64(t_dc[i] + p)
+        if occ[rr - or0, cc - oc0]:
+            m = t_depth[i] + 1  # an occupied cell: crossed, then the rays stop
+            for e in range(t_ray_start[i], t_ray_start[i + 1]):
+                stops[t_rays[e]] = m
+            i = t_skip[i]
+            continue
+        i += 1
 
 
 @numba.njit(cache=True)
@@ -331,12 +451,17 @@ def _gather_naive(
     dr: NDArray[np.int64],
     dc: NDArray[np.int64],
     length: NDArray[np.int64],
-    prefix: NDArray[np.uint64],
-    row_lo: NDArray[np.int64],
-    row_hi: NDArray[np.int64],
     cell_start: NDArray[np.int64],
     cell_ray: NDArray[np.int64],
     cell_index: NDArray[np.int64],
+    trie: tuple[
+        NDArray[np.int64],
+        NDArray[np.int64],
+        NDArray[np.int64],
+        NDArray[np.int64],
+        NDArray[np.int64],
+        NDArray[np.int64],
+    ],
     slot_of: NDArray[np.int64],
     occ_store: NDArray[np.uint64],
     fp_store: NDArray[np.uint64],
@@ -395,9 +520,27 @@ def _gather_naive(
             slot = n_slots
             n_slots += 1
             slot_of[v] = slot
-            _walk_all(occ, or0, oc0, h, w, r, c, dr, dc, length, stop_store[slot])
+            t_dr, t_dc, t_depth, t_skip, t_ray_start, t_rays = trie
+            _cast_trie(
+                occ,
+                or0,
+                oc0,
+                h,
+                w,
+                r,
+                c,
+                p,
+                t_dr,
+                t_dc,
+                t_depth,
+                t_skip,
+                t_ray_start,
+                t_rays,
+                length,
+                stop_store[slot],
+                fp_store[slot],
+            )
             walked += n_rays
-            _union(prefix, row_lo, row_hi, stop_store[slot], fp_store[slot])
         else:
             changed = False
             for q in range(size):
@@ -730,12 +873,10 @@ class FootprintCache:
                 t.dr,
                 t.dc,
                 t.length,
-                t.prefix,
-                t.row_lo,
-                t.row_hi,
                 t.cell_start,
                 t.cell_ray,
                 t.cell_index,
+                (t.trie_dr, t.trie_dc, t.trie_depth, t.trie_skip, t.trie_ray_start, t.trie_rays),
                 self._slot_of,
                 self._occ,
                 self._fp,

@@ -84,7 +84,7 @@ def local_view(ctx: PlanningContext) -> LocalView:
     )
     in_window = np.zeros(m.shape, dtype=np.bool_)
     in_window[win.slices()] = ctx.frontier[win.slices()]
-    n_window = int(in_window.sum())
+    n_window = int(np.count_nonzero(in_window[win.slices()]))  # (a full-grid sum: 10x the time)
     if n_window:
         res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
     else:
