@@ -153,10 +153,12 @@ def main() -> None:
         f"map: {name}, {len(world.walls)} walls, grid {world.frame.shape}, "
         f"interior {world.interior_area_m2:.0f} m2"
     )
-    # Compile (or load the numba cache) before timing.
-    warm = Episode(world, (int(starts[0][0]), int(starts[0][1])), EpisodeConfig(max_steps=5))
-    for _ in warm.run():
-        pass
+    # Compile (or load the numba cache) before timing: a short episode of every planner, so
+    # that no planner's first timed episode pays for compiling its kernels.
+    for planner in ["nf", *args.planners.split(",")]:
+        cfg_warm = EpisodeConfig(planner=planner_config(planner), max_steps=40)
+        for _ in Episode(world, (int(starts[0][0]), int(starts[0][1])), cfg_warm).run():
+            pass
 
     if args.profile:
         print_profile(world, (int(starts[0][0]), int(starts[0][1])), args.planners)
