@@ -65,3 +65,20 @@ def test_predictions_come_from_the_prediction_environment():
     other = np.zeros_like(w.occupied)  # a prediction environment with no walls
     out, mask = predict(g, other, local_window((5, 5), g.shape, 50), math.inf)
     assert (out == FREE).all() and mask.all()
+
+
+def test_range_of_known_space_equals_scipy_s_distance_transform():
+    """The compiled transform marks exactly the cells SciPy's puts within c_p."""
+    from darepro.sim.predictions import _within_range_of_known, _within_range_of_known_plain
+
+    rng = np.random.default_rng(1)
+    for _ in range(80):
+        h, w = int(rng.integers(3, 70)), int(rng.integers(3, 70))
+        density = rng.choice([0.0, 0.002, 0.03, 0.3, 1.0])
+        known = rng.random((h, w)) < density
+        grid = np.where(known, rng.integers(1, 3, (h, w)), 0).astype(np.uint8)
+        r0, c0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+        win = Window(r0, int(rng.integers(r0 + 1, h + 1)), c0, int(rng.integers(c0 + 1, w + 1)))
+        for c_p in (0.5, 1.0, math.sqrt(2.0), 2.2, 5.0, math.sqrt(50.0), 20.0, 63.7):
+            want = _within_range_of_known_plain(grid, win, c_p)
+            assert np.array_equal(_within_range_of_known(grid, win, c_p), want), (c_p, win)

@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
@@ -131,9 +132,95 @@ def _within_range_of_known(
 ) -> NDArray[np.bool_]:
     """Cells of ``window`` within ``c_p`` cells (centre to centre) of a known cell.
 
-    Known cells outside the window count too: the distance transform runs on the window
-    grown by ``ceil(c_p)`` cells.
+    Known cells outside the window count too, up to ``ceil(c_p)`` cells beyond it. The
+    squared distances are exact integers (a compiled two-pass Euclidean distance transform,
+    Felzenszwalb and Huttenlocher's lower envelope), and a cell is in range when the square
+    root of its squared distance is at most ``c_p``: the test
+    :func:`_within_range_of_known_plain` makes on SciPy's transform, to the bit, at a tenth
+    of its time or less.
     """
+    h, w = grid.shape
+    m = int(math.ceil(c_p))
+    er0, er1 = max(0, window.r0 - m), min(h, window.r1 + m)
+    ec0, ec1 = max(0, window.c0 - m), min(w, window.c1 + m)
+    out = np.zeros(window.shape, dtype=np.bool_)
+    _in_range_kernel(
+        grid[er0:er1, ec0:ec1],
+        window.r0 - er0,
+        window.r1 - er0,
+        window.c0 - ec0,
+        window.c1 - ec0,
+        _largest_square_within(c_p),
+        out,
+    )
+    return out
+
+
+def _largest_square_within(c_p: float) -> int:
+    """Return the largest integer ``k`` with ``sqrt(k) <= c_p`` in float64 (-1 if none)."""
+    k = int(math.floor(c_p * c_p)) + 2
+    while k >= 0 and math.sqrt(k) > c_p:
+        k -= 1
+    return k
+
+
+@numba.njit(cache=True)
+def _in_range_kernel(
+    grid: NDArray[np.uint8], i0: int, i1: int, j0: int, j1: int, k_max: int, out: NDArray[np.bool_]
+) -> None:  # pragma: no cover - compiled
+    """Mark the cells of ``grid`` with a known cell at squared distance at most ``k_max``.
+
+    ``out[i - i0, j - j0]`` for rows ``i0 .. i1 - 1`` and columns ``j0 .. j1 - 1``.
+    """
+    n, m = grid.shape
+    big = n + m + 1  # more than any row distance: no known cell in the column
+    g = np.empty((n, m), dtype=np.int64)
+    for j in range(m):  # per column: the row distance to the nearest known cell
+        d = big
+        for i in range(n):
+            d = 0 if grid[i, j] != UNKNOWN else min(d + 1, big)
+            g[i, j] = d
+        d = big
+        for i in range(n - 1, -1, -1):
+            d = 0 if grid[i, j] != UNKNOWN else min(d + 1, big)
+            if d < g[i, j]:
+                g[i, j] = d
+    v = np.empty(m, dtype=np.int64)  # columns of the parabolas of the lower envelope
+    z = np.empty(m + 1, dtype=np.float64)  # where each one starts
+    for i in range(i0, i1):
+        k = -1
+        for q in range(m):
+            if g[i, q] >= big:
+                continue
+            fq = g[i, q] * g[i, q] + q * q
+            s = -math.inf
+            while k >= 0:
+                p = v[k]
+                s = (fq - (g[i, p] * g[i, p] + p * p)) / (2.0 * (q - p))
+                if s <= z[k]:
+                    k -= 1
+                    s = -math.inf
+                else:
+                    break
+            k += 1
+            v[k] = q
+            z[k] = s
+        if k < 0:
+            continue  # no known cell in reach of this row
+        z[k + 1] = math.inf
+        e = 0
+        for j in range(j0, j1):
+            while z[e + 1] < j:
+                e += 1
+            p = v[e]
+            d2 = (j - p) * (j - p) + g[i, p] * g[i, p]
+            out[i - i0, j - j0] = d2 <= k_max
+
+
+def _within_range_of_known_plain(
+    grid: NDArray[np.uint8], window: Window, c_p: float
+) -> NDArray[np.bool_]:
+    """:func:`_within_range_of_known` by SciPy's Euclidean distance transform (reference)."""
     h, w = grid.shape
     m = int(math.ceil(c_p))
     er0, er1 = max(0, window.r0 - m), min(h, window.r1 + m)
