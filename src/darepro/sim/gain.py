@@ -359,18 +359,15 @@ def _cast_trie(
         cc = c + t_dc[i]
         if rr < 0 or cc < 0 or rr >= h or cc >= w:
             m = t_depth[i]  # outside the grid: the rays through it stop before it
-            for e in range(t_ray_start[i], t_ray_start[i + 1]):
-                stops[t_rays[e]] = m
-            i = t_skip[i]
-            continue
-        fp[t_dr[i] + p] |= one << np.uint64(t_dc[i] + p)
-        if occ[rr - or0, cc - oc0]:
+        else:
+            fp[t_dr[i] + p] |= one << np.uint64(t_dc[i] + p)
+            if not occ[rr - or0, cc - oc0]:
+                i += 1
+                continue
             m = t_depth[i] + 1  # an occupied cell: crossed, then the rays stop
-            for e in range(t_ray_start[i], t_ray_start[i + 1]):
-                stops[t_rays[e]] = m
-            i = t_skip[i]
-            continue
-        i += 1
+        for e in range(t_ray_start[i], t_ray_start[i + 1]):
+            stops[t_rays[e]] = m
+        i = t_skip[i]  # the whole subtree is blocked
 
 
 @numba.njit(cache=True)
@@ -498,6 +495,7 @@ def _gather_naive(
     one = np.uint64(1)
     n_rows = changes.shape[0] - 1
     n_cols = changes.shape[1] - 1
+    t_dr, t_dc, t_depth, t_skip, t_ray_start, t_rays = trie
     for i in range(nodes.shape[0]):
         v = nodes[i]
         r = v // w
@@ -520,7 +518,6 @@ def _gather_naive(
             slot = n_slots
             n_slots += 1
             slot_of[v] = slot
-            t_dr, t_dc, t_depth, t_skip, t_ray_start, t_rays = trie
             _cast_trie(
                 occ,
                 or0,

@@ -139,10 +139,7 @@ def _within_range_of_known(
     :func:`_within_range_of_known_plain` makes on SciPy's transform, to the bit, at a tenth
     of its time or less.
     """
-    h, w = grid.shape
-    m = int(math.ceil(c_p))
-    er0, er1 = max(0, window.r0 - m), min(h, window.r1 + m)
-    ec0, ec1 = max(0, window.c0 - m), min(w, window.c1 + m)
+    er0, er1, ec0, ec1 = _grown(window, c_p, grid.shape)
     out = np.zeros(window.shape, dtype=np.bool_)
     _in_range_kernel(
         grid[er0:er1, ec0:ec1],
@@ -154,6 +151,17 @@ def _within_range_of_known(
         out,
     )
     return out
+
+
+def _grown(window: Window, c_p: float, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    """``window`` grown by ``ceil(c_p)`` cells each way, clipped to ``shape``: (r0, r1, c0, c1)."""
+    m = int(math.ceil(c_p))
+    return (
+        max(0, window.r0 - m),
+        min(shape[0], window.r1 + m),
+        max(0, window.c0 - m),
+        min(shape[1], window.c1 + m),
+    )
 
 
 def _largest_square_within(c_p: float) -> int:
@@ -221,10 +229,7 @@ def _within_range_of_known_plain(
     grid: NDArray[np.uint8], window: Window, c_p: float
 ) -> NDArray[np.bool_]:
     """:func:`_within_range_of_known` by SciPy's Euclidean distance transform (reference)."""
-    h, w = grid.shape
-    m = int(math.ceil(c_p))
-    er0, er1 = max(0, window.r0 - m), min(h, window.r1 + m)
-    ec0, ec1 = max(0, window.c0 - m), min(w, window.c1 + m)
+    er0, er1, ec0, ec1 = _grown(window, c_p, grid.shape)
     unknown = grid[er0:er1, ec0:ec1] == UNKNOWN
     if unknown.all():
         return np.zeros(window.shape, dtype=np.bool_)

@@ -82,9 +82,10 @@ def local_view(ctx: PlanningContext) -> LocalView:
     pgrid, predicted = predict(
         m.grid, ctx.services.prediction_world.occupied, win, cfg.prediction.c_p_cells
     )
+    window_frontier = ctx.frontier[win.slices()]
     in_window = np.zeros(m.shape, dtype=np.bool_)
-    in_window[win.slices()] = ctx.frontier[win.slices()]
-    n_window = int(np.count_nonzero(in_window[win.slices()]))  # (a full-grid sum: 10x the time)
+    in_window[win.slices()] = window_frontier
+    n_window = int(np.count_nonzero(window_frontier))  # (a full-grid sum: 10x the time)
     if n_window:
         res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
     else:
