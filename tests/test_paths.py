@@ -185,3 +185,30 @@ def test_bucket_ring_holds_every_pending_distance():
     ring = paths._RING
     assert ring & (ring - 1) == 0
     assert ring > math.sqrt(2.0) * paths.BUCKETS_PER_CELL + 2
+
+
+def test_search_clears_its_int32_states_when_the_stamps_run_out(monkeypatch):
+    # The per-cell states are int32 stamps; when they would overflow the search clears them
+    # and starts counting again, and every search still settles as the reference. A result
+    # of a search before the wrap stays stale: its validity follows the searches run.
+    from darepro.reference import dijkstra_reference
+    from darepro.sim import paths
+
+    monkeypatch.setattr(paths, "_STAMP_LIMIT", 3)
+    rng = np.random.default_rng(7)
+    g = _random_grid(rng, shape=(30, 40), p_free=0.85)
+    pen = wall_penalty(clearance(g, 8), 8)
+    free = np.argwhere(g == FREE)
+    ps = PathSearch(g.shape)
+    first = ps.search(tuple(int(v) for v in free[0]), g == FREE, pen)
+    for _ in range(7):
+        src = tuple(int(v) for v in free[rng.integers(len(free))])
+        res = ps.search(src, g == FREE, pen)
+        assert ps._stamp - ps._stamp_base < 3
+        order, labels = dijkstra_reference(g == FREE, pen, src)
+        assert res.settled.tolist() == order
+        s = res.settled
+        got = np.stack([res.n_orth[s], res.n_diag[s], res.penalty[s], res.pred[s]], axis=1)
+        assert got.tolist() == [list(labels[u]) for u in order]
+    assert ps._stamp_base > 0
+    assert not first.valid

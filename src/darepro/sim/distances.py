@@ -39,7 +39,7 @@ class WindowGraph:
         self._passable = pad.ravel()
         self._width = pw
         n = pad.size
-        self._buckets = np.zeros((3, n), dtype=np.int64)
+        self._buckets = np.empty((3, n), dtype=np.int64)  # written before read
         self._ortho = np.array([-pw, -1, 1, pw], dtype=np.int64)
         self._diag = np.array([-pw - 1, -pw + 1, pw - 1, pw + 1], dtype=np.int64)
         if connectivity == 4:

@@ -278,6 +278,10 @@ _RING = 64
 the widest span of pending distances (no step is longer than sqrt 2)."""
 
 
+_STAMP_LIMIT = 2**30
+"""Searches before :class:`PathSearch` clears its int32 state array (``2 * stamp + 1`` must fit)."""
+
+
 class PathSearch:
     """Dijkstra searches on one grid size, reusing work arrays between searches.
 
@@ -302,21 +306,21 @@ class PathSearch:
         self._n_diag = np.zeros(n, dtype=np.int32)
         self._pen = np.zeros(n, dtype=np.int64)
         self._pred = np.full(n, -1, dtype=np.int64)
-        self._state = np.zeros(n, dtype=np.int64)  # 2 * stamp: reached, + 1: settled
-        self._mark = np.zeros(n, dtype=np.int64)  # (stamp, bucket) a cell was heaped for
+        self._state = np.zeros(n, dtype=np.int32)  # 2 * stamp: reached, + 1: settled
         self._settled = np.zeros(n, dtype=np.int64)
         self._dist = np.zeros(n, dtype=np.float64)
-        self._ring = np.zeros(_RING, dtype=np.int64)
+        self._ring = np.zeros(_RING, dtype=np.int32)
         self._grow_queue(max(64, n // 8))
-        self._stamp = 0
+        self._stamp = 0  # searches run (what results check their validity against)
+        self._stamp_base = 0  # the kernel's stamp is _stamp - _stamp_base, below 2**30
 
     def _grow_queue(self, cap: int) -> None:
         """(Re)allocate the heap (inline keys) and the bucket entries' pool."""
         self._heap_d = np.zeros(cap, dtype=np.float64)
         self._heap_p = np.zeros(cap, dtype=np.int64)
         self._heap_v = np.zeros(cap, dtype=np.int64)
-        self._pool_cell = np.zeros(2 * cap, dtype=np.int64)
-        self._pool_next = np.zeros(2 * cap, dtype=np.int64)
+        self._pool_cell = np.zeros(2 * cap, dtype=np.int32)
+        self._pool_next = np.zeros(2 * cap, dtype=np.int32)
 
     def search(
         self,
@@ -368,6 +372,9 @@ class PathSearch:
         src = source[0] * w + source[1]
         while True:
             self._stamp += 1
+            if self._stamp - self._stamp_base >= _STAMP_LIMIT:  # int32 states: start over
+                self._state[:] = 0
+                self._stamp_base = self._stamp - 1
             n_settled = _dijkstra_kernel(
                 passable.ravel(),
                 penalty.ravel(),
@@ -380,13 +387,12 @@ class PathSearch:
                 src,
                 stop_after,
                 max_length,
-                self._stamp,
+                self._stamp - self._stamp_base,
                 self._n_orth,
                 self._n_diag,
                 self._pen,
                 self._pred,
                 self._state,
-                self._mark,
                 self._settled,
                 self._dist,
                 self._heap_d,
@@ -491,16 +497,15 @@ def _dijkstra_kernel(
     n_diag: NDArray[np.int32],
     pen: NDArray[np.int64],
     pred: NDArray[np.int64],
-    state: NDArray[np.int64],
-    mark: NDArray[np.int64],
+    state: NDArray[np.int32],
     settled: NDArray[np.int64],
     dist: NDArray[np.float64],
     hd: NDArray[np.float64],
     hp: NDArray[np.int64],
     hv: NDArray[np.int64],
-    ring: NDArray[np.int64],
-    pool_cell: NDArray[np.int64],
-    pool_next: NDArray[np.int64],
+    ring: NDArray[np.int32],
+    pool_cell: NDArray[np.int32],
+    pool_next: NDArray[np.int32],
     nbr: NDArray[np.int64],
     n_nbr: int,
     per_cell: float,
@@ -510,10 +515,13 @@ def _dijkstra_kernel(
     Cells settle in exactly increasing label order ``(dist, pen, index)``, the order
     :func:`darepro.reference.dijkstra_reference` defines (see :class:`PathSearch` for the
     queue). Bucket ``k`` holds distances in ``[k, k + 1) / per_cell``; ``ring[k % R]``
-    heads a linked list of the cells pushed into it (``pool_cell``, ``pool_next``), some
-    stale: a cell counts in bucket ``k`` only if its current distance is there, it is not
-    settled, and it was not heaped for ``k`` already (``mark``). Heap entries carry their
-    label, so an entry whose cell improved since (or settled) is skipped when popped.
+    heads a linked list of the cells pushed into it (``pool_cell``, ``pool_next``). A cell
+    is listed once per bucket: an improvement that keeps it in its bucket does not list it
+    again (distances only fall, so it cannot come back to a bucket it left). Entries may be
+    stale: a cell counts in bucket ``k`` only if its current distance is there and it is not
+    settled. Heap entries carry their label, so an entry whose cell improved since (or
+    settled) is skipped when popped. The per-cell state is int32 (stamps) and the pool's
+    links int32, to keep the work arrays small in the cache.
     """
     sqrt2 = math.sqrt(2.0)
     use_stop = stop.shape[0] > 0
@@ -522,7 +530,6 @@ def _dijkstra_kernel(
     mask = ring.shape[0] - 1
     cap = hv.shape[0]
     pool_cap = pool_cell.shape[0]
-    mark_base = stamp << 32
     offset = np.empty(8, dtype=np.int64)
     for k in range(n_nbr):
         offset[k] = nbr[k, 0] * w + nbr[k, 1]
@@ -553,19 +560,17 @@ def _dijkstra_kernel(
                     break
             e = ring[cur & mask]
             ring[cur & mask] = -1
-            key = mark_base | cur
             while e >= 0:
                 pending -= 1
                 v = pool_cell[e]
                 e = pool_next[e]
-                if state[v] == done or mark[v] == key:
+                if state[v] == done:
                     continue
                 dv = dist[v]
                 if int(dv * per_cell) != cur:
                     continue  # improved into an earlier bucket since it was pushed here
                 if size >= cap:
                     return -1
-                mark[v] = key
                 _heap_push(hd, hp, hv, size, dv, pen[v], v)
                 size += 1
             continue
@@ -626,24 +631,26 @@ def _dijkstra_kernel(
             b = bu + (1 if diag else 0)
             dv = a + sqrt2 * b
             pv = pu + penalty[v]
+            bucket = int(dv * per_cell)
             if sv == reached:
                 old = dist[v]
                 if not (dv < old or (dv == old and pv < pen[v])):
                     continue
+                listed = int(old * per_cell) == bucket  # already in that bucket's list
             else:
                 state[v] = reached
+                listed = False
             n_orth[v] = a
             n_diag[v] = b
             pen[v] = pv
             pred[v] = u
             dist[v] = dv
-            bucket = int(dv * per_cell)
             if bucket == cur:  # rounding: still this bucket
                 if size >= cap:
                     return -1
                 _heap_push(hd, hp, hv, size, dv, pv, v)
                 size += 1
-            else:
+            elif not listed:
                 if n_pool >= pool_cap:
                     return -1
                 slot = bucket & mask
