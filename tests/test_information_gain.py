@@ -112,10 +112,7 @@ def test_casting_along_the_ray_trie_equals_walking_every_ray(n_rays, rng_cells, 
             _union(t.prefix, t.row_lo, t.row_hi, want_stops, want)
             stops = np.full(n_rays, 255, np.uint8)
             got = np.full(2 * p + 1, 7, np.uint64)
-            _cast_trie(
-                occ, or0, oc0, h, w, r, c, p, t.trie_dr, t.trie_dc, t.trie_depth,
-                t.trie_skip, t.trie_ray_start, t.trie_rays, t.length, stops, got,
-            )  # fmt: skip
+            _cast_trie(occ, or0, oc0, h, w, r, c, p, t.trie, t.length, stops, got)
             assert np.array_equal(stops, want_stops)
             assert np.array_equal(got, want)
 

@@ -100,6 +100,18 @@ def naive_footprint(
     return out
 
 
+Trie = tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+]
+"""A ray trie's arrays (``RayTable.trie``): cell rows and columns, depths, subtree ends,
+and the CSR lists of the rays through each node."""
+
+
 @dataclass(frozen=True, eq=False)
 class RayTable:
     """The cells each ray of a naive scan crosses, the same from every cell centre.
@@ -149,10 +161,20 @@ class RayTable:
     trie_ray_start: NDArray[np.int64]
     trie_rays: NDArray[np.int64]
 
+    @property
+    def trie(self) -> Trie:
+        """The trie's arrays in the order :func:`_cast_trie` takes them."""
+        return (
+            self.trie_dr,
+            self.trie_dc,
+            self.trie_depth,
+            self.trie_skip,
+            self.trie_ray_start,
+            self.trie_rays,
+        )
 
-def _ray_trie(
-    dr: NDArray[np.int64], dc: NDArray[np.int64], length: NDArray[np.int64]
-) -> tuple[NDArray[np.int64], ...]:
+
+def _ray_trie(dr: NDArray[np.int64], dc: NDArray[np.int64], length: NDArray[np.int64]) -> Trie:
     """Build the trie of the rays' cell sequences (see :class:`RayTable`), preorder."""
     children: list[dict[tuple[int, int], int]] = [{}]  # node 0: the centre (not stored)
     cell: list[tuple[int, int]] = [(0, 0)]
@@ -328,12 +350,7 @@ def _cast_trie(
     r: int,
     c: int,
     p: int,
-    t_dr: NDArray[np.int64],
-    t_dc: NDArray[np.int64],
-    t_depth: NDArray[np.int64],
-    t_skip: NDArray[np.int64],
-    t_ray_start: NDArray[np.int64],
-    t_rays: NDArray[np.int64],
+    trie: Trie,
     length: NDArray[np.int64],
     stops: NDArray[np.uint8],
     fp: NDArray[np.uint64],
@@ -345,6 +362,7 @@ def _cast_trie(
     subtree is skipped), so about half as many cells are visited as the rays cross, and the
     footprint's bits are set as the cells are reached instead of from the prefix table.
     """
+    t_dr, t_dc, t_depth, t_skip, t_ray_start, t_rays = trie
     one = np.uint64(1)
     for q in range(fp.shape[0]):
         fp[q] = np.uint64(0)
@@ -451,14 +469,7 @@ def _gather_naive(
     cell_start: NDArray[np.int64],
     cell_ray: NDArray[np.int64],
     cell_index: NDArray[np.int64],
-    trie: tuple[
-        NDArray[np.int64],
-        NDArray[np.int64],
-        NDArray[np.int64],
-        NDArray[np.int64],
-        NDArray[np.int64],
-        NDArray[np.int64],
-    ],
+    trie: Trie,
     slot_of: NDArray[np.int64],
     occ_store: NDArray[np.uint64],
     fp_store: NDArray[np.uint64],
@@ -495,7 +506,6 @@ def _gather_naive(
     one = np.uint64(1)
     n_rows = changes.shape[0] - 1
     n_cols = changes.shape[1] - 1
-    t_dr, t_dc, t_depth, t_skip, t_ray_start, t_rays = trie
     for i in range(nodes.shape[0]):
         v = nodes[i]
         r = v // w
@@ -518,25 +528,7 @@ def _gather_naive(
             slot = n_slots
             n_slots += 1
             slot_of[v] = slot
-            _cast_trie(
-                occ,
-                or0,
-                oc0,
-                h,
-                w,
-                r,
-                c,
-                p,
-                t_dr,
-                t_dc,
-                t_depth,
-                t_skip,
-                t_ray_start,
-                t_rays,
-                length,
-                stop_store[slot],
-                fp_store[slot],
-            )
+            _cast_trie(occ, or0, oc0, h, w, r, c, p, trie, length, stop_store[slot], fp_store[slot])
             walked += n_rays
         else:
             changed = False
@@ -873,7 +865,7 @@ class FootprintCache:
                 t.cell_start,
                 t.cell_ray,
                 t.cell_index,
-                (t.trie_dr, t.trie_dc, t.trie_depth, t.trie_skip, t.trie_ray_start, t.trie_rays),
+                t.trie,
                 self._slot_of,
                 self._occ,
                 self._fp,
