@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-from darepro.sim.frontiers import frontier_mask, update_frontiers
+from darepro.sim.frontiers import frontier_mask, update_frontiers, update_frontiers_plain
 
 
 def test_frontier_definition_on_a_tiny_grid():
@@ -42,3 +42,25 @@ def test_local_update_equals_full_recompute(seed):
         n += update_frontiers(fr, g, unobs, (r0, r1, c0, c1))
         assert np.array_equal(fr, frontier_mask(g, unobs))
         assert n == int(fr.sum())
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_update_equals_the_numpy_one_at_the_edges(seed):
+    """The compiled adjacent8 update against the NumPy one, boxes touching every edge."""
+    rng = np.random.default_rng(100 + seed)
+    h, w = 23, 31
+    g = rng.choice([UNKNOWN, FREE, OCCUPIED], size=(h, w), p=[0.45, 0.45, 0.1]).astype(np.uint8)
+    unobs = (g == UNKNOWN) & (rng.random(g.shape) < 0.25)
+    fast = frontier_mask(g, unobs)
+    plain = fast.copy()
+    for _ in range(40):
+        r0, c0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+        r1, c1 = min(h, r0 + int(rng.integers(1, 9))), min(w, c0 + int(rng.integers(1, 9)))
+        if rng.random() < 0.3:  # grow the box to an edge
+            r0, c1 = 0, w
+        g[r0:r1, c0:c1] = rng.choice([FREE, OCCUPIED, UNKNOWN], size=(r1 - r0, c1 - c0))
+        unobs &= g == UNKNOWN
+        box = (r0, r1, c0, c1)
+        assert update_frontiers(fast, g, unobs, box) == update_frontiers_plain(plain, g, unobs, box)
+        assert np.array_equal(fast, plain)
+        assert np.array_equal(fast, frontier_mask(g, unobs))

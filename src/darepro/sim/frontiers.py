@@ -13,6 +13,7 @@ makes progress and every episode ends.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -102,6 +103,25 @@ def update_frontiers(
         Change in the number of frontier cells.
 
     """
+    if rule == "adjacent8":
+        r0, r1, c0, c1 = box
+        # Compiled: the NumPy version below (a full frontier_mask of the grown box) took
+        # about 35 us for a scan's box, most of it NumPy's per-call overhead.
+        return int(_update_adjacent8(frontier, grid, unobservable, r0, r1, c0, c1))
+    return update_frontiers_plain(frontier, grid, unobservable, box, rule)
+
+
+def update_frontiers_plain(
+    frontier: NDArray[np.bool_],
+    grid: NDArray[np.uint8],
+    unobservable: NDArray[np.bool_],
+    box: tuple[int, int, int, int],
+    rule: str = "adjacent8",
+) -> int:
+    """Do :func:`update_frontiers` in NumPy, through :func:`frontier_mask`.
+
+    The reference of a test for ``adjacent8``, and the implementation of the other rule.
+    """
     h, w = grid.shape
     r0, r1, c0, c1 = box
     # Cells one beyond the box may change; their neighbours one further are read.
@@ -117,6 +137,45 @@ def update_frontiers(
     old = frontier[a0:a1, b0:b1]
     delta = int(np.count_nonzero(new)) - int(np.count_nonzero(old))
     frontier[a0:a1, b0:b1] = new
+    return delta
+
+
+@numba.njit(cache=True)
+def _update_adjacent8(
+    frontier: NDArray[np.bool_],
+    grid: NDArray[np.uint8],
+    unobservable: NDArray[np.bool_],
+    r0: int,
+    r1: int,
+    c0: int,
+    c1: int,
+) -> int:  # pragma: no cover - compiled
+    """Recompute the ``adjacent8`` frontier over the box grown by one; return the change.
+
+    The 8-neighbourhood test is separable: a cell's 3 x 3 block holds an observable unknown
+    cell when one of the three rows' 1 x 3 runs does (the cell itself, being free, is never
+    unknown, so including it changes nothing).
+    """
+    h, w = grid.shape
+    a0, a1, b0, b1 = max(0, r0 - 1), min(h, r1 + 1), max(0, c0 - 1), min(w, c1 + 1)
+    e0, e1 = max(0, a0 - 1), min(h, a1 + 1)
+    run = np.zeros((e1 - e0, b1 - b0), dtype=np.bool_)  # some open unknown cell in the 1 x 3 run
+    for r in range(e0, e1):
+        for c in range(max(0, b0 - 1), min(w, b1 + 1)):
+            if grid[r, c] == UNKNOWN and not unobservable[r, c]:
+                for cc in range(max(b0, c - 1), min(b1, c + 2)):
+                    run[r - e0, cc - b0] = True
+    delta = 0
+    for r in range(a0, a1):
+        i = r - e0
+        for c in range(b0, b1):
+            j = c - b0
+            now = False
+            if grid[r, c] == FREE:
+                now = run[i, j] or (i > 0 and run[i - 1, j]) or (i + 1 < e1 - e0 and run[i + 1, j])
+            if now != frontier[r, c]:
+                delta += 1 if now else -1
+                frontier[r, c] = now
     return delta
 
 
