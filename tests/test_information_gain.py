@@ -7,6 +7,7 @@ import pytest
 
 from catalogue import CATALOGUE, world_of
 from darepro.config import EpisodeConfig, PlannerConfig, PredictionConfig, SensorConfig
+from darepro.grid import UNKNOWN
 from darepro.reference import naive_footprint_reference, path_gain_reference
 from darepro.sim.episode import Episode, run_episode
 from darepro.sim.gain import (
@@ -17,7 +18,9 @@ from darepro.sim.gain import (
     pack_rows,
     pack_rows_plain,
     ray_table,
+    region_layers,
     tree_gains,
+    tree_in_region,
     tree_of_paths,
     true_footprint,
 )
@@ -202,6 +205,54 @@ def test_occluders_over_a_box_are_the_full_grid_s_cut():
     for box in [(0, 50, 0, 60), (5, 20, 0, 25), (30, 50, 45, 60), (0, 8, 0, 60)]:
         r0, r1, c0, c1 = box
         assert np.array_equal(occluders_of(grid, pred, window, box), full[r0:r1, c0:c1])
+
+
+def test_region_layers_are_the_packed_unknown_cells_and_the_occluders():
+    rng = np.random.default_rng(2)
+    grid = rng.integers(0, 3, size=(50, 150)).astype(np.uint8)
+    window = (10, 35, 20, 140)
+    pred = rng.integers(0, 3, size=(25, 120)).astype(np.uint8)
+    boxes = [(0, 50, 0, 150), (5, 20, 0, 25), (30, 50, 45, 150), (0, 8, 0, 150), (12, 13, 70, 71)]
+    for box in boxes:
+        r0, r1, c0, c1 = box
+        for p_, win in ((pred, window), (None, None)):
+            unknown, occ = region_layers(grid, p_, win, box)
+            assert np.array_equal(unknown, pack_rows(grid[r0:r1, c0:c1] == UNKNOWN))
+            assert np.array_equal(occ, occluders_of(grid, p_, win, box))
+
+
+@pytest.mark.parametrize("stride", [1, 2, 5])
+def test_tree_in_region_is_the_tree_of_paths_with_depths_and_its_region(stride):
+    rng = np.random.default_rng(10 + stride)
+    h, wd, p = 40, 90, 6
+    free = rng.random((h, wd)) < 0.85
+    src = tuple(np.argwhere(free)[len(np.argwhere(free)) // 2])
+    res = PathSearch((h, wd)).search(
+        src, free, wall_penalty(clearance(free.astype(np.uint8), 8), 8)
+    )
+    goals = rng.choice(res.settled[1:], size=25, replace=False)
+    nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
+    index = np.full(h * wd, -1, dtype=np.int64)
+    got = tree_in_region(
+        res.pred, res.n_orth, res.n_diag, res.source, goals, stride, p, (h, wd), index
+    )
+    g_nodes, g_parent, g_is_goal, g_goal_node, depth, rows, cols, use, box = got
+    for a, b in (
+        (g_nodes, nodes),
+        (g_parent, parent),
+        (g_is_goal, is_goal),
+        (g_goal_node, goal_node),
+    ):
+        assert np.array_equal(a, b)
+    assert (index == -1).all()  # the work array is handed back clean
+    want_depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
+    assert np.array_equal(depth, want_depth)
+    assert np.array_equal(use, is_goal | ((want_depth > 0) & (want_depth % stride == 0)))
+    rr, cc = nodes // wd, nodes % wd
+    r0, r1 = max(0, int(rr.min()) - p), min(h, int(rr.max()) + p + 1)
+    c0, c1 = max(0, int(cc.min()) - p), min(wd, int(cc.max()) + p + 1)
+    assert box == (r0, r1, c0, c1)
+    assert np.array_equal(rows, rr - r0) and np.array_equal(cols, cc - c0)
 
 
 def test_true_footprints_in_batch_equal_the_episode_scan_and_mapping():

@@ -986,7 +986,7 @@ def tree_of_paths(
 def _tree_kernel(
     pred: NDArray[np.int64], source: int, goals: NDArray[np.int64], index: NDArray[np.int64]
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_]]:  # pragma: no cover
-    cap = 1024
+    cap = 4096  # (an office IG plan's tree has about 1600 nodes)
     nodes = np.empty(cap, dtype=np.int64)
     parent = np.empty(cap, dtype=np.int64)
     chain = np.empty(cap, dtype=np.int64)
@@ -1016,6 +1016,152 @@ def _tree_kernel(
     for g in goals:
         is_goal[index[g]] = True
     return nodes[:n].copy(), parent[:n].copy(), is_goal
+
+
+def tree_in_region(
+    pred: NDArray[np.int64],
+    n_orth: NDArray[np.int32],
+    n_diag: NDArray[np.int32],
+    source: int,
+    goals: NDArray[np.int64],
+    stride: int,
+    p: int,
+    shape: tuple[int, int],
+    index: NDArray[np.int64],
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.bool_],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.bool_],
+    tuple[int, int, int, int],
+]:
+    """:func:`tree_of_paths` and what the gain along it needs, in one compiled pass.
+
+    Returns ``(nodes, parent, is_goal, goal_node, depth, rows, cols, use, box)``: the tree
+    as :func:`tree_of_paths` gives it; each node's path depth in steps; its row and column
+    relative to ``box``, the half-open bounds ``(r0, r1, c0, c1)`` of the cells within
+    ``p`` of a node, clipped to the grid of ``shape``; and which nodes are sampled
+    (``depth % stride == 0`` and depth > 0) or goals. ``index`` is a work array, all -1,
+    returned all -1 (:func:`tree_of_paths`).
+    """
+    nodes, parent, is_goal, goal_node, depth, rows, cols, use, bounds = _tree_region_kernel(
+        pred, n_orth, n_diag, source, goals, index, stride, p, shape[0], shape[1]
+    )
+    box = (int(bounds[0]), int(bounds[1]), int(bounds[2]), int(bounds[3]))
+    return nodes, parent, is_goal, goal_node, depth, rows, cols, use, box
+
+
+@numba.njit(cache=True)
+def _tree_region_kernel(
+    pred: NDArray[np.int64],
+    n_orth: NDArray[np.int32],
+    n_diag: NDArray[np.int32],
+    source: int,
+    goals: NDArray[np.int64],
+    index: NDArray[np.int64],
+    stride: int,
+    p: int,
+    h: int,
+    w: int,
+) -> tuple[
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.bool_],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.int64],
+    NDArray[np.bool_],
+    NDArray[np.int64],
+]:  # pragma: no cover - compiled
+    """:func:`_tree_kernel`, with each node's depth, row and column read as it is added."""
+    nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
+    m = nodes.shape[0]
+    goal_node = np.empty(goals.shape[0], dtype=np.int64)
+    for k in range(goals.shape[0]):
+        goal_node[k] = index[goals[k]]
+    depth = np.empty(m, dtype=np.int64)
+    rows = np.empty(m, dtype=np.int64)
+    cols = np.empty(m, dtype=np.int64)
+    use = np.empty(m, dtype=np.bool_)
+    rmin, rmax, cmin, cmax = h, -1, w, -1
+    for i in range(m):
+        v = nodes[i]
+        index[v] = -1
+        d = np.int64(n_orth[v]) + np.int64(n_diag[v])
+        depth[i] = d
+        use[i] = is_goal[i] or (d > 0 and d % stride == 0)
+        r = v // w
+        c = v - r * w
+        rows[i] = r
+        cols[i] = c
+        rmin, rmax = min(rmin, r), max(rmax, r)
+        cmin, cmax = min(cmin, c), max(cmax, c)
+    r0, r1 = max(0, rmin - p), min(h, rmax + p + 1)
+    c0, c1 = max(0, cmin - p), min(w, cmax + p + 1)
+    for i in range(m):
+        rows[i] -= r0
+        cols[i] -= c0
+    bounds = np.array([r0, r1, c0, c1], dtype=np.int64)
+    return nodes, parent, is_goal, goal_node, depth, rows, cols, use, bounds
+
+
+def region_layers(
+    grid: NDArray[np.uint8],
+    predicted: NDArray[np.uint8] | None,
+    window: tuple[int, int, int, int] | None,
+    box: tuple[int, int, int, int],
+) -> tuple[NDArray[np.uint64], NDArray[np.bool_]]:
+    """Return the region's unknown cells bit-packed by row, and its occluders.
+
+    What ``pack_rows(grid[box] == UNKNOWN)`` and :func:`occluders_of` give, in one compiled
+    pass over ``box = (r0, r1, c0, c1)``.
+    """
+    r0, r1, c0, c1 = box
+    unknown = np.empty((r1 - r0, (c1 - c0 + 63) // 64), dtype=np.uint64)
+    occ = np.empty((r1 - r0, c1 - c0), dtype=np.bool_)
+    if predicted is None or window is None:
+        pred, win = np.zeros((0, 0), dtype=np.uint8), (0, 0, 0, 0)
+    else:
+        pred, win = predicted, window
+    _region_layers_kernel(grid, pred, win[0], win[1], win[2], win[3], r0, c0, unknown, occ)
+    return unknown, occ
+
+
+@numba.njit(cache=True)
+def _region_layers_kernel(
+    grid: NDArray[np.uint8],
+    predicted: NDArray[np.uint8],
+    w0: int,
+    w1: int,
+    v0: int,
+    v1: int,
+    r0: int,
+    c0: int,
+    unknown: NDArray[np.uint64],
+    occ: NDArray[np.bool_],
+) -> None:  # pragma: no cover - compiled
+    n, m = occ.shape
+    one = np.uint64(1)
+    for i in range(n):
+        r = r0 + i
+        in_rows = w0 <= r < w1
+        for k in range(unknown.shape[1]):
+            word = np.uint64(0)
+            for j in range(64 * k, min(64 * k + 64, m)):
+                c = c0 + j
+                g = grid[r, c]
+                if g == UNKNOWN:
+                    word |= one << np.uint64(j - 64 * k)
+                o = g == OCCUPIED
+                if not o and in_rows and v0 <= c < v1:
+                    o = predicted[r - w0, c - v0] == OCCUPIED
+                occ[i, j] = o
+            unknown[i, k] = word
 
 
 def tree_gains(

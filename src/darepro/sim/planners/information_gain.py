@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from darepro.config import SensorConfig, spec
 from darepro.errors import ConfigError
 from darepro.grid import UNKNOWN
-from darepro.sim.gain import FootprintCache, occluders_of, pack_rows, tree_gains, tree_of_paths
+from darepro.sim.gain import FootprintCache, pack_rows, region_layers, tree_gains, tree_in_region
 from darepro.sim.paths import SearchResult
 from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
@@ -268,32 +268,49 @@ def gains_along_paths(
         is_goal = np.concatenate([[False], np.ones(k, np.bool_)])
         goal_node = np.arange(1, k + 1, dtype=np.int64)
         depth = np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64)
+        rr, cc = nodes // w, nodes % w
+        use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
+        box = (
+            max(0, int(rr.min()) - p),
+            min(h, int(rr.max()) + p + 1),
+            max(0, int(cc.min()) - p),
+            min(w, int(cc.max()) + p + 1),
+        )
+        rows, cols = rr - box[0], cc - box[2]
     else:
         index = ctx.services.cache.get("ig_tree_index")
         if index is None:
             index = ctx.services.cache["ig_tree_index"] = np.full(h * w, -1, dtype=np.int64)
-        nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals, index)
-        depth = res.n_orth[nodes].astype(np.int64) + res.n_diag[nodes]
-    rr, cc = nodes // w, nodes % w
-    use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
-    r0, r1 = max(0, int(rr.min()) - p), min(h, int(rr.max()) + p + 1)
-    c0, c1 = max(0, int(cc.min()) - p), min(w, int(cc.max()) + p + 1)
-    unknown = pack_rows(m.grid[r0:r1, c0:c1] == UNKNOWN)
+        nodes, parent, is_goal, goal_node, depth, rows, cols, use, box = tree_in_region(
+            res.pred,
+            res.n_orth,
+            res.n_diag,
+            res.source,
+            goals,
+            params.path_stride,
+            p,
+            (h, w),
+            index,
+        )
+    r0, _, c0, _ = box
+    if params.gain == "true":
+        unknown = pack_rows(m.grid[box[0] : box[1], box[2] : box[3]] == UNKNOWN)
+    else:
+        # Rays from the nodes stay within p cells of them: the region is all they read.
+        unknown, occ = region_layers(m.grid, view.predicted_grid, view.window.bounds, box)
     fp_row = np.zeros(len(nodes), dtype=np.int64)  # (the rows of unused nodes are not read)
     used = np.flatnonzero(use)
     if params.gain == "true":
         fp_row[used] = cache.true_rows(nodes[used])
     else:
-        # Rays from the nodes stay within p cells of them: the region is all they read.
-        occ = occluders_of(m.grid, view.predicted_grid, view.window.bounds, (r0, r1, c0, c1))
         fp_row[used] = cache.naive_rows(nodes[used], occ, (r0, c0))
     out = tree_gains(
         parent,
         depth,
         is_goal,
         use,
-        rr - r0,
-        cc - c0,
+        rows,
+        cols,
         cache.store,
         unknown,
         params.path_stride,
