@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from darepro.config import EpisodeConfig
 from darepro.grid import FREE, UNKNOWN, GridFrame
 from darepro.sim.lidar import Scan, first_ray_angle, scan, segment_clear, thin_scan
-from darepro.sim.mapping import footprint, integrate_rays
+from darepro.sim.mapping import integrate_rays
 from darepro.sim.paths import PathSearch
 from darepro.sim.planners import (
     Decision,
@@ -232,14 +232,14 @@ class Episode:
                 sc = thin_scan(world.index, xy, self.theta0, cfg.sensor)
                 t1 = time.perf_counter()
                 upd = robot_map.observe_rays(integrate_rays(robot_map.grid, sc, frame), at)
+                for cells in (upd.new_free, upd.new_occupied):
+                    if len(cells):
+                        known_interior += int(interior[cells[:, 0], cells[:, 1]].sum())
             else:
                 sc = scan(world.index, xy, self.theta0, cfg.sensor)
                 t1 = time.perf_counter()
-                fp = footprint(sc, frame, robot_map.grid)
-                upd = robot_map.observe(fp, at)
-            for cells in (upd.new_free, upd.new_occupied):
-                if len(cells):
-                    known_interior += int(interior[cells[:, 0], cells[:, 1]].sum())
+                upd, n_inside = robot_map.observe_scan(sc, frame, at, interior)
+                known_interior += n_inside
             t2 = time.perf_counter()
             timings["sensing"] += t1 - t0
             timings["mapping"] += t2 - t1

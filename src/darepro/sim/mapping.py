@@ -166,18 +166,8 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
     Footprint
 
     """
-    rc = frame.cell_of(scan.origin_xy)
-    centre = frame.center_of(rc)
-    off_x = float(scan.origin_xy[0] - centre[0])
-    off_y = float(scan.origin_xy[1] - centre[1])
-    if max(abs(off_x), abs(off_y)) > 1e-9:  # off a cell centre (line-of-sight motion)
-        table = certification_table(
-            frame.cell_size, scan.n_rays, scan.theta0, scan.max_range, off_x, off_y
-        )
-    else:
-        table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)
+    table, row0, col0 = footprint_table(scan, frame)
     p = table.radius
-    row0, col0 = int(rc[0]) - p, int(rc[1]) - p
     patch = np.zeros((2 * p + 1, 2 * p + 1), dtype=np.uint8)
     grid = known if known is not None else np.zeros((0, 0), dtype=np.uint8)
     bad = _footprint_kernel(
@@ -200,11 +190,34 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
         patch,
     )
     if bad:
-        raise RuntimeError(
-            "internal error: a lidar hit fell inside a cell the map holds as free; "
-            "the conservative mapping guarantee is broken"
-        )
+        raise RuntimeError(BROKEN_GUARANTEE)
     return Footprint(patch, row0, col0)
+
+
+BROKEN_GUARANTEE = (
+    "internal error: a lidar hit fell inside a cell the map holds as free; "
+    "the conservative mapping guarantee is broken"
+)
+
+
+def footprint_table(scan: Scan, frame: GridFrame) -> tuple[CertificationTable, int, int]:
+    """Return the certification table of a scan and the grid cell of its patch's corner.
+
+    The table of a scan from its cell's centre (the paper protocol's robot), or of its
+    offset from that centre (line-of-sight motion).
+    """
+    rc = frame.cell_of(scan.origin_xy)
+    centre = frame.center_of(rc)
+    off_x = float(scan.origin_xy[0] - centre[0])
+    off_y = float(scan.origin_xy[1] - centre[1])
+    if max(abs(off_x), abs(off_y)) > 1e-9:  # off a cell centre (line-of-sight motion)
+        table = certification_table(
+            frame.cell_size, scan.n_rays, scan.theta0, scan.max_range, off_x, off_y
+        )
+    else:
+        table = certification_table(frame.cell_size, scan.n_rays, scan.theta0, scan.max_range)
+    p = table.radius
+    return table, int(rc[0]) - p, int(rc[1]) - p
 
 
 def integrate(

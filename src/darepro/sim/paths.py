@@ -85,8 +85,22 @@ def update_penalty(
         Clearance cap, cells.
 
     """
-    h, w = grid.shape
     r0, r1, c0, c1 = box
+    _update_penalty_kernel(grid, penalty, r0, r1, c0, c1, cap)
+
+
+@numba.njit(cache=True)
+def _update_penalty_kernel(
+    grid: NDArray[np.uint8],
+    penalty: NDArray[np.int64],
+    r0: int,
+    r1: int,
+    c0: int,
+    c1: int,
+    cap: int,
+) -> None:  # pragma: no cover - compiled
+    """:func:`update_penalty` for the changed box ``r0..r1, c0..c1`` (half-open)."""
+    h, w = grid.shape
     k = cap + 1
     # Cells within `cap` of the change may see a new nearest obstacle; the kernel reads
     # the cells within `cap` of those, as farther obstacles do not matter.

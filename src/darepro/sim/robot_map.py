@@ -15,10 +15,20 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.grid import FREE, UNKNOWN
-from darepro.sim.frontiers import frontier_mask, update_frontiers
-from darepro.sim.mapping import Footprint, RayUpdate, integrate
-from darepro.sim.paths import clearance, update_penalty, wall_penalty
+from darepro.grid import FREE, UNKNOWN, GridFrame
+from darepro.sim.frontiers import _update_adjacent8, frontier_mask, update_frontiers
+from darepro.sim.lidar import Scan
+from darepro.sim.mapping import (
+    BROKEN_GUARANTEE,
+    Footprint,
+    RayUpdate,
+    _footprint_kernel,
+    _integrate_kernel,
+    footprint,
+    footprint_table,
+    integrate,
+)
+from darepro.sim.paths import _update_penalty_kernel, clearance, update_penalty, wall_penalty
 
 
 @dataclass(frozen=True)
@@ -91,6 +101,9 @@ class RobotMap:
         self.clearance_cap = clearance_cap
         self.penalty = wall_penalty(clearance(self.grid, clearance_cap), clearance_cap)
         self.n_frontier = 0
+        # work arrays of observe_scan: the footprint's patch, its new free and occupied cells
+        self._patch = np.empty((0, 0), dtype=np.uint8)
+        self._cells = np.empty((2, 0, 2), dtype=np.int64)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -118,6 +131,64 @@ class RobotMap:
         """
         free_cells, occ_cells = integrate(self.grid, fp)
         return self._after_scan(free_cells, occ_cells, None, robot)
+
+    def observe_scan(
+        self,
+        scan: Scan,
+        frame: GridFrame,
+        robot: tuple[int, int],
+        interior: NDArray[np.bool_] | None = None,
+    ) -> tuple[MapUpdate, int]:
+        """Certify a scan's footprint and integrate it: :func:`footprint` then :meth:`observe`.
+
+        For the paper's frontier rule the footprint, the integration and every derived
+        layer are updated in one compiled pass (the same operations in the same order, and
+        no :class:`Footprint` built); a test compares the two. Also returns how many of the
+        cells that became known lie in ``interior`` (0 without it).
+        """
+        if self.frontier_rule != "adjacent8":
+            upd = self.observe(footprint(scan, frame, self.grid), robot)
+            return upd, _count_in(interior, upd)
+        table, row0, col0 = footprint_table(scan, frame)
+        size = 2 * table.radius + 1
+        if self._patch.shape[0] != size:
+            self._patch = np.empty((size, size), dtype=np.uint8)
+            self._cells = np.empty((2, size * size, 2), dtype=np.int64)
+        counts = np.empty(5, dtype=np.int64)
+        inside = interior if interior is not None else np.zeros((0, 0), dtype=np.bool_)
+        _observe_kernel(
+            scan.ranges,
+            scan.hit,
+            scan.hit_xy,
+            frame.origin_xy[0],
+            frame.origin_xy[1],
+            frame.cell_size,
+            row0,
+            col0,
+            table.starts,
+            table.beams,
+            table.radii,
+            table.certifiable,
+            self.grid,
+            self.free,
+            self.unobservable,
+            self.frontier,
+            self.penalty,
+            self.clearance_cap,
+            robot[0],
+            robot[1],
+            inside,
+            self._patch,
+            self._cells,
+            counts,
+        )
+        n_free, n_occ, n_unobs, d_frontier, n_inside = counts.tolist()
+        if n_free < 0:
+            raise RuntimeError(BROKEN_GUARANTEE)
+        self.n_frontier += d_frontier
+        free_cells = self._cells[0, :n_free].copy()
+        occ_cells = self._cells[1, :n_occ].copy()
+        return MapUpdate(free_cells, occ_cells, n_unobs), n_inside
 
     def observe_rays(self, upd: RayUpdate, robot: tuple[int, int]) -> MapUpdate:
         """Update the derived layers after :func:`~darepro.sim.mapping.integrate_rays`.
@@ -183,6 +254,112 @@ class RobotMap:
         full = wall_penalty(clearance(self.grid, self.clearance_cap), self.clearance_cap)
         if not np.array_equal(full, self.penalty):
             raise RuntimeError("wall penalty out of step with the grid")
+
+
+def _count_in(mask: NDArray[np.bool_] | None, upd: MapUpdate) -> int:
+    """Cells of ``mask`` among those ``upd`` made known (0 without a mask)."""
+    if mask is None:
+        return 0
+    n = 0
+    for cells in (upd.new_free, upd.new_occupied):
+        if len(cells):
+            n += int(mask[cells[:, 0], cells[:, 1]].sum())
+    return n
+
+
+@numba.njit(cache=True)
+def _observe_kernel(
+    ranges: NDArray[np.float64],
+    hit: NDArray[np.bool_],
+    hit_xy: NDArray[np.float64],
+    gx: float,
+    gy: float,
+    s: float,
+    row0: int,
+    col0: int,
+    t_starts: NDArray[np.int64],
+    t_beams: NDArray[np.int64],
+    t_radii: NDArray[np.float64],
+    t_cert: NDArray[np.bool_],
+    grid: NDArray[np.uint8],
+    free_layer: NDArray[np.bool_],
+    unobservable: NDArray[np.bool_],
+    frontier: NDArray[np.bool_],
+    penalty: NDArray[np.int64],
+    cap: int,
+    rr: int,
+    rc: int,
+    interior: NDArray[np.bool_],
+    patch: NDArray[np.uint8],
+    cells: NDArray[np.int64],
+    counts: NDArray[np.int64],
+) -> None:  # pragma: no cover - compiled
+    """:func:`~darepro.sim.mapping.footprint`, then :meth:`RobotMap.observe`, compiled.
+
+    ``counts`` receives (new free, new occupied, new unobservable, change in frontier
+    cells, new known cells in ``interior``); new free = -1 if a hit fell in a free cell.
+    """
+    h, w = grid.shape
+    patch[:, :] = 0
+    if _footprint_kernel(
+        ranges,
+        hit,
+        hit_xy,
+        gx,
+        gy,
+        s,
+        h,
+        w,
+        row0,
+        col0,
+        grid,
+        True,
+        t_starts,
+        t_beams,
+        t_radii,
+        t_cert,
+        patch,
+    ):
+        counts[0] = -1
+        return
+    free = cells[0]
+    occ = cells[1]
+    n_free, n_occ = _integrate_kernel(grid, patch, row0, col0, free, occ)
+    use_interior = interior.shape[0] > 0
+    n_inside = 0
+    for k in range(n_free):
+        free_layer[free[k, 0], free[k, 1]] = True
+        if use_interior and interior[free[k, 0], free[k, 1]]:
+            n_inside += 1
+    if use_interior:
+        for k in range(n_occ):
+            if interior[occ[k, 0], occ[k, 1]]:
+                n_inside += 1
+    nr0, nr1 = max(rr - 1, 0), min(rr + 2, h)
+    nc0, nc1 = max(rc - 1, 0), min(rc + 2, w)
+    n_unobs = _mark_unobservable(grid, unobservable, nr0, nr1, nc0, nc1)
+    # the changed box: the new cells' bounds, and the robot's neighbours if any turned
+    # unobservable (what _after_scan's _bbox and _union give)
+    b0, b1, e0, e1 = h, -1, w, -1
+    for k in range(n_free):
+        b0, b1 = min(b0, free[k, 0]), max(b1, free[k, 0] + 1)
+        e0, e1 = min(e0, free[k, 1]), max(e1, free[k, 1] + 1)
+    f0, f1, g0, g1 = b0, b1, e0, e1
+    for k in range(n_occ):
+        b0, b1 = min(b0, occ[k, 0]), max(b1, occ[k, 0] + 1)
+        e0, e1 = min(e0, occ[k, 1]), max(e1, occ[k, 1] + 1)
+    if n_unobs:
+        b0, b1, e0, e1 = min(b0, nr0), max(b1, nr1), min(e0, nc0), max(e1, nc1)
+    d_frontier = 0
+    if n_free or n_occ or n_unobs:
+        d_frontier = _update_adjacent8(frontier, grid, unobservable, b0, b1, e0, e1)
+    if n_free:
+        _update_penalty_kernel(grid, penalty, f0, f1, g0, g1, cap)
+    counts[0] = n_free
+    counts[1] = n_occ
+    counts[2] = n_unobs
+    counts[3] = d_frontier
+    counts[4] = n_inside
 
 
 @numba.njit(cache=True)
