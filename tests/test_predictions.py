@@ -5,7 +5,13 @@ import pytest
 
 from catalogue import world_of
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-from darepro.sim.predictions import Window, local_window, predict, window_half_cells
+from darepro.sim.predictions import (
+    Window,
+    local_window,
+    predict,
+    predict_plain,
+    window_half_cells,
+)
 
 
 def _partial_map(world, rng):
@@ -82,3 +88,18 @@ def test_range_of_known_space_equals_scipy_s_distance_transform():
         for c_p in (0.5, 1.0, math.sqrt(2.0), 2.2, 5.0, math.sqrt(50.0), 20.0, 63.7):
             want = _within_range_of_known_plain(grid, win, c_p)
             assert np.array_equal(_within_range_of_known(grid, win, c_p), want), (c_p, win)
+
+
+@pytest.mark.parametrize("c_p", [0.0, 1.0, 2.5, 7.0, math.inf])
+def test_compiled_prediction_equals_the_numpy_one(c_p):
+    rng = np.random.default_rng(int(c_p * 10) if math.isfinite(c_p) else 99)
+    for density in (0.0, 0.05, 0.4, 1.0):  # no known cell at all, ..., everything known
+        g = (rng.random((40, 50)) < density).astype(np.uint8) * rng.integers(1, 3, (40, 50))
+        g = g.astype(np.uint8)
+        occ = rng.random((40, 50)) < 0.3
+        for robot, half in (((20, 25), 6), ((0, 0), 9), ((39, 49), 30), ((5, 47), 4)):
+            win = local_window(robot, g.shape, half)
+            got, got_mask = predict(g, occ, win, c_p)
+            want, want_mask = predict_plain(g, occ, win, c_p)
+            assert got.dtype == want.dtype and got_mask.dtype == want_mask.dtype
+            assert np.array_equal(got, want) and np.array_equal(got_mask, want_mask)

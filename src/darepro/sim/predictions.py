@@ -115,6 +115,26 @@ def predict(
     ([[1, 1, 1, 2, 0, 0]], [[0, 1, 1, 1, 0, 0]])
 
     """
+    shape = (window.r1 - window.r0, window.c1 - window.c0)
+    out = np.empty(shape, dtype=np.uint8)
+    mask = np.empty(shape, dtype=np.bool_)
+    if c_p <= 0.0:
+        within = np.zeros((0, 0), dtype=np.bool_)  # (not read)
+    elif math.isinf(c_p):
+        within = np.ones((0, 0), dtype=np.bool_)  # empty: every cell is in range
+    else:
+        within = _within_range_of_known(grid, window, c_p)
+    _predict_kernel(grid, prediction_occupied, window.r0, window.c0, c_p > 0.0, within, out, mask)
+    return out, mask
+
+
+def predict_plain(
+    grid: NDArray[np.uint8],
+    prediction_occupied: NDArray[np.bool_],
+    window: Window,
+    c_p: float,
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
+    """:func:`predict` with NumPy masks (the reference of its compiled loop, for tests)."""
     sl = window.slices()
     out = grid[sl].copy()
     unknown = out == UNKNOWN
@@ -125,6 +145,33 @@ def predict(
     out[mask & occ] = OCCUPIED
     out[mask & ~occ] = FREE
     return out, mask
+
+
+@numba.njit(cache=True)
+def _predict_kernel(
+    grid: NDArray[np.uint8],
+    prediction_occupied: NDArray[np.bool_],
+    r0: int,
+    c0: int,
+    on: bool,
+    within: NDArray[np.bool_],
+    out: NDArray[np.uint8],
+    mask: NDArray[np.bool_],
+) -> None:  # pragma: no cover - compiled
+    """Copy the window of ``grid`` into ``out``, predicting its unknown cells in range.
+
+    ``within`` is the window's in-range mask, or empty when every cell is in range.
+    """
+    everywhere = within.shape[0] == 0
+    for i in range(out.shape[0]):
+        g_row = grid[r0 + i, c0 : c0 + out.shape[1]]
+        p_row = prediction_occupied[r0 + i, c0 : c0 + out.shape[1]]
+        for j in range(out.shape[1]):
+            g = g_row[j]
+            m = on and g == UNKNOWN and (everywhere or within[i, j])
+            mask[i, j] = m
+            # branch-free: UNKNOWN is 0, and OCCUPIED - FREE is 1
+            out[i, j] = g + np.uint8(m) * (FREE + np.uint8(p_row[j]) * (OCCUPIED - FREE))
 
 
 def _within_range_of_known(
