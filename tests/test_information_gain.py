@@ -12,6 +12,7 @@ from darepro.reference import naive_footprint_reference, path_gain_reference
 from darepro.sim.episode import Episode, run_episode
 from darepro.sim.gain import (
     FootprintCache,
+    _change_sums,
     bits_of_patch,
     naive_footprint,
     occluders_of,
@@ -253,6 +254,20 @@ def test_tree_in_region_is_the_tree_of_paths_with_depths_and_its_region(stride):
     c0, c1 = max(0, int(cc.min()) - p), min(wd, int(cc.max()) + p + 1)
     assert box == (r0, r1, c0, c1)
     assert np.array_equal(rows, rr - r0) and np.array_equal(cols, cc - c0)
+
+
+def test_change_sums_are_the_prefix_sums_of_the_changed_occluders():
+    rng = np.random.default_rng(4)
+    last = rng.random((30, 90)) < 0.3
+    for r0, r1, c0, c1 in ((0, 30, 0, 90), (5, 17, 60, 90), (29, 30, 0, 1), (3, 25, 10, 75)):
+        occ = last[r0:r1, c0:c1].copy()
+        occ[rng.random(occ.shape) < 0.1] ^= True
+        want = np.zeros((r1 - r0 + 1, c1 - c0 + 1), np.int32)
+        want[1:, 1:] = np.cumsum(np.cumsum(occ != last[r0:r1, c0:c1], axis=0), axis=1)
+        sums = np.full_like(want, -7)
+        _change_sums(last, occ, r0, c0, sums)
+        assert np.array_equal(sums, want)
+        assert np.array_equal(last[r0:r1, c0:c1], occ)  # updated to the new occluders
 
 
 def test_true_footprints_in_batch_equal_the_episode_scan_and_mapping():

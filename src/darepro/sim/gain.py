@@ -589,17 +589,22 @@ def _change_sums(
     grid. ``sums[i, j]`` counts the changed cells of rows ``< i`` and columns ``< j``.
     """
     n, m = occ.shape
+    o8 = occ.view(np.uint8)  # (numba vectorises uint8 arithmetic, not bool)
+    l8 = last.view(np.uint8)
     for j in range(m + 1):
         sums[0, j] = 0
     for i in range(n):
         sums[i + 1, 0] = 0
-        row = 0
+        o_row = o8[i]
+        l_row = l8[or0 + i, oc0 : oc0 + m]
+        s_prev = sums[i]
+        s_row = sums[i + 1]
+        row = np.int32(0)
         for j in range(m):
-            now = occ[i, j]
-            if now != last[or0 + i, oc0 + j]:
-                row += 1
-                last[or0 + i, oc0 + j] = now
-            sums[i + 1, j + 1] = sums[i, j + 1] + row
+            row += np.int32(o_row[j] ^ l_row[j])
+            s_row[j + 1] = s_prev[j + 1] + row
+        for j in range(m):
+            l_row[j] = o_row[j]
 
 
 @numba.njit(cache=True)
@@ -1146,21 +1151,23 @@ def _region_layers_kernel(
     occ: NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
     n, m = occ.shape
-    one = np.uint64(1)
+    j0, j1 = max(v0 - c0, 0), min(v1 - c0, m)  # the window's columns, in region columns
+    occ8 = occ.view(np.uint8)  # (numba vectorises OR-ing uint8, not bool: 10x)
     for i in range(n):
         r = r0 + i
-        in_rows = w0 <= r < w1
+        g_row = grid[r, c0 : c0 + m]
+        o_row = occ8[i]
+        for j in range(m):
+            o_row[j] = np.uint8(g_row[j] == OCCUPIED)
+        if w0 <= r < w1 and j0 < j1:
+            p_row = predicted[r - w0, c0 + j0 - v0 : c0 + j1 - v0]
+            o_win = o_row[j0:j1]
+            for j in range(j1 - j0):
+                o_win[j] |= np.uint8(p_row[j] == OCCUPIED)
         for k in range(unknown.shape[1]):
             word = np.uint64(0)
             for j in range(64 * k, min(64 * k + 64, m)):
-                c = c0 + j
-                g = grid[r, c]
-                if g == UNKNOWN:
-                    word |= one << np.uint64(j - 64 * k)
-                o = g == OCCUPIED
-                if not o and in_rows and v0 <= c < v1:
-                    o = predicted[r - w0, c - v0] == OCCUPIED
-                occ[i, j] = o
+                word |= np.uint64(g_row[j] == UNKNOWN) << np.uint64(j - 64 * k)
             unknown[i, k] = word
 
 
