@@ -1,6 +1,7 @@
 """Information gain: nearest frontier at lambda = 0, gain kernels against plain references."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -30,9 +31,11 @@ from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.information_gain import (
     InformationGainParams,
     _footprints,
+    _preference,
+    _preferred,
     gains_along_paths,
 )
-from darepro.sim.planners.local import local_view
+from darepro.sim.planners.local import _window_candidates, local_view, prediction_patch
 from darepro.world import load_world
 from darepro.world.starts import start_cells
 
@@ -383,3 +386,46 @@ def test_naive_gain_uses_predictions():
         EpisodeConfig(planner=_ig(4.0), max_steps=300, prediction=PredictionConfig(c_p_cells=0.0)),
     )
     assert not np.array_equal(a.trajectory, b.trajectory)
+
+
+def test_the_preferred_candidate_is_the_first_of_the_preference_order():
+    rng = np.random.default_rng(5)
+    assert _preferred(np.zeros(0, np.int64), np.zeros(0), -1) == -1
+    for _ in range(500):
+        k = int(rng.integers(1, 12))
+        goals = rng.choice(1000, size=k, replace=False).astype(np.int64)
+        scores = rng.integers(-2, 3, size=k).astype(np.float64)  # many ties
+        scores[rng.random(k) < 0.1] = np.nan
+        nearest = int(goals[rng.integers(k)]) if rng.random() < 0.7 else None
+        want = int(_preference(goals, scores, nearest)[0])
+        assert _preferred(goals, scores, -1 if nearest is None else nearest) == want
+
+
+def test_window_candidates_are_the_found_cells_inside_the_window():
+    rng = np.random.default_rng(6)
+    h, wd = 50, 70
+    free = rng.random((h, wd)) < 0.8
+    src = tuple(int(v) for v in np.argwhere(free)[len(np.argwhere(free)) // 2])
+    targets = free & (rng.random((h, wd)) < 0.2)
+    res = PathSearch((h, wd)).search(
+        src, free, wall_penalty(clearance(free.astype(np.uint8), 8), 8), targets
+    )
+    found = res.targets_found
+    for r0, r1, c0, c1 in ((0, h, 0, wd), (10, 30, 20, 45), (0, 5, 60, 70), (40, 41, 0, 1)):
+        cand, cand_d, first = _window_candidates(found, res.n_orth, res.n_diag, wd, r0, r1, c0, c1)
+        fr, fc = found // wd, found % wd
+        want = found[(fr >= r0) & (fr < r1) & (fc >= c0) & (fc < c1)]
+        assert np.array_equal(cand, want)
+        assert np.array_equal(cand_d, res.length(want))  # to the bit
+        assert first == float(res.length(found[0]))
+    none = _window_candidates(found[:0], res.n_orth, res.n_diag, wd, 0, h, 0, wd)
+    assert len(none[0]) == 0 and none[2] == math.inf
+
+
+def test_prediction_patch_keeps_only_the_predicted_cells():
+    rng = np.random.default_rng(7)
+    grid = rng.integers(0, 3, size=(9, 13)).astype(np.uint8)
+    predicted = rng.random((9, 13)) < 0.4
+    got = prediction_patch(SimpleNamespace(predicted_grid=grid, predicted=predicted))
+    assert got.dtype == np.uint8
+    assert np.array_equal(got, np.where(predicted, grid, 0))

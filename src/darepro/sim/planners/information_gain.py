@@ -6,6 +6,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -131,17 +132,18 @@ def choose_by_gain(
     width = frame.shape[1]
     s = frame.cell_size
     cache = _footprints(ctx, params)
-    goals = view.candidates
-    if view.nearest_is_global and view.nearest not in set(goals.tolist()):
+    goals, d = view.candidates, view.candidate_d
+    # (the candidates are in settle order, so the nearest is among them only as the first)
+    if view.nearest_is_global and not (len(goals) and goals[0] == view.nearest):
         goals = np.concatenate([[view.nearest], goals])
+        d = view.search.length(goals)
     gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
-    d = view.search.length(goals)
     scores = utility(gains, d * s)
-    nearest_global = view.nearest if view.nearest_is_global else None
-    order = _preference(goals, scores, nearest_global)
+    nearest_global = view.nearest if view.nearest_is_global else -1
+    first = _preferred(goals, scores, nearest_global)
     if not view.nearest_is_global:
         # The nearest frontier lies beyond the search region: score it on its own path.
-        best_local = int(order[0]) if len(order) else None
+        best_local = first if first >= 0 else None
         res = ctx.search_from_robot(stop_after=1)
         nearest = int(res.targets_found[0])
         g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
@@ -155,9 +157,10 @@ def choose_by_gain(
         view = local_view(ctx)
         i = best_local
     else:
-        i = int(order[0])
+        i = first
     goal = int(goals[i])
-    outside = not view.window.contains(np.array([goal // width, goal % width]))
+    win = view.window
+    outside = not (win.r0 <= goal // width < win.r1 and win.c0 <= goal % width < win.c1)
     return _decision(
         ctx,
         view,
@@ -187,6 +190,26 @@ def _preference(
     """Candidate indices, best first: highest score, then the nearest frontier, then order."""
     is_nearest = (goals == nearest) if nearest is not None else np.zeros(len(goals), bool)
     return np.lexsort((np.arange(len(goals)), ~is_nearest, -scores))
+
+
+@numba.njit(cache=True)
+def _preferred(
+    goals: NDArray[np.int64], scores: NDArray[np.float64], nearest: int
+) -> int:  # pragma: no cover - compiled
+    """Return :func:`_preference`'s first index (``nearest = -1``: none); -1 if no candidate.
+
+    One pass instead of a sort: a later candidate wins on a higher score (NaN lowest), or
+    on an equal score when it is the nearest frontier and the one before is not.
+    """
+    if goals.shape[0] == 0:
+        return -1
+    best = 0
+    for i in range(1, goals.shape[0]):
+        si, sb = scores[i], scores[best]
+        higher = si > sb or (np.isnan(sb) and not np.isnan(si))
+        if higher or (si == sb and goals[i] == nearest and goals[best] != nearest):
+            best = i
+    return best
 
 
 def _decision(

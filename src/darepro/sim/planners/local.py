@@ -18,10 +18,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.grid import FREE
+from darepro.grid import FREE, SQRT2
 from darepro.sim.paths import SearchResult
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.predictions import Window, local_window, predict, window_half_cells
@@ -83,11 +84,18 @@ def local_view(ctx: PlanningContext) -> LocalView:
         m.grid, ctx.services.prediction_world.occupied, win, cfg.prediction.c_p_cells
     )
     window_frontier = ctx.frontier[win.slices()]
-    in_window = np.zeros(m.shape, dtype=np.bool_)
-    in_window[win.slices()] = window_frontier
     n_window = int(np.count_nonzero(window_frontier))  # (a full-grid sum: 10x the time)
     if n_window:
-        res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
+        # The window's frontier cells on an all-False grid kept for the episode (a fresh
+        # grid a plan cost more than the rest of this function), cleared again after use.
+        in_window = ctx.services.cache.get("window_frontier_mask")
+        if in_window is None or in_window.shape != m.shape:
+            in_window = ctx.services.cache["window_frontier_mask"] = np.zeros(m.shape, np.bool_)
+        in_window[win.slices()] = window_frontier
+        try:
+            res = ctx.search_from_robot(stop_mask=in_window, stop_after=n_window, region=reg.bounds)
+        finally:
+            in_window[win.slices()] = False
     else:
         res = ctx.search_from_robot(stop_after=1, region=reg.bounds)
     found = res.targets_found
@@ -98,20 +106,53 @@ def local_view(ctx: PlanningContext) -> LocalView:
     sides = [r - reg.r0 + 1 if reg.r0 > 0 else math.inf, reg.r1 - r if reg.r1 < h else math.inf]
     sides += [c - reg.c0 + 1 if reg.c0 > 0 else math.inf, reg.c1 - c if reg.c1 < w else math.inf]
     border = min(sides)
-    nearest_is_global = nearest is not None and float(res.length(nearest)) < border
-    fr, fc = found // w, found % w
-    inside = (fr >= win.r0) & (fr < win.r1) & (fc >= win.c0) & (fc < win.c1)
-    cand = found[inside]
+    cand, cand_d, nearest_d = _window_candidates(
+        found, res.n_orth, res.n_diag, w, win.r0, win.r1, win.c0, win.c1
+    )
     return LocalView(
         window=win,
         predicted_grid=pgrid,
         predicted=predicted,
         search=res,
         nearest=nearest,
-        nearest_is_global=nearest_is_global,
+        nearest_is_global=nearest is not None and nearest_d < border,
         candidates=cand,
-        candidate_d=res.length(cand),
+        candidate_d=cand_d,
     )
+
+
+@numba.njit(cache=True)
+def _window_candidates(
+    found: NDArray[np.int64],
+    n_orth: NDArray[np.int32],
+    n_diag: NDArray[np.int32],
+    w: int,
+    r0: int,
+    r1: int,
+    c0: int,
+    c1: int,
+) -> tuple[NDArray[np.int64], NDArray[np.float64], float]:  # pragma: no cover - compiled
+    """Return the found cells inside the window, in order, with their path lengths (cells).
+
+    Also the first found cell's length (inf if none). A length is ``n_orth + sqrt(2) *
+    n_diag`` in float64, as :meth:`SearchResult.length` computes it.
+    """
+    sqrt2 = SQRT2
+    cand = np.empty(found.shape[0], dtype=np.int64)
+    cand_d = np.empty(found.shape[0], dtype=np.float64)
+    k = 0
+    for i in range(found.shape[0]):
+        v = found[i]
+        r = v // w
+        c = v - r * w
+        if r0 <= r < r1 and c0 <= c < c1:
+            cand[k] = v
+            cand_d[k] = float(n_orth[v]) + sqrt2 * float(n_diag[v])
+            k += 1
+    first = math.inf
+    if found.shape[0] > 0:
+        first = float(n_orth[found[0]]) + sqrt2 * float(n_diag[found[0]])
+    return cand[:k].copy(), cand_d[:k].copy(), first
 
 
 def passable_window(view: LocalView) -> NDArray[np.bool_]:
@@ -121,7 +162,20 @@ def passable_window(view: LocalView) -> NDArray[np.bool_]:
 
 def prediction_patch(view: LocalView) -> NDArray[np.uint8]:
     """Predicted cells over the window (``FREE``/``OCCUPIED``), ``UNKNOWN`` elsewhere."""
-    return np.where(view.predicted, view.predicted_grid, 0).astype(np.uint8)
+    out = np.empty(view.predicted_grid.shape, dtype=np.uint8)
+    _masked_kernel(view.predicted_grid, view.predicted, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _masked_kernel(
+    values: NDArray[np.uint8], mask: NDArray[np.bool_], out: NDArray[np.uint8]
+) -> None:  # pragma: no cover - compiled
+    """``out = np.where(mask, values, 0)`` (uint8; the mask read as 0 or 1)."""
+    m8 = mask.view(np.uint8)
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            out[i, j] = values[i, j] * m8[i, j]
 
 
 def nearest_outside(
