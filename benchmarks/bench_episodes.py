@@ -50,9 +50,11 @@ def run_one(world, start, cfg):
 # Where an episode's time goes: (label, module file suffix, function name), cumulative time.
 PROFILE_PARTS = (
     ("sensing: lidar scan", "sim/lidar.py", "scan"),
-    ("mapping: integrate the footprint", "sim/mapping.py", "integrate"),
-    ("mapping: frontier update", "sim/frontiers.py", "update_frontiers"),
-    ("mapping: wall penalty update", "sim/paths.py", "update_penalty"),
+    (
+        "mapping: footprint, integration, frontier and wall penalty (one compiled pass)",
+        "sim/robot_map.py",
+        "observe_scan",
+    ),
     ("planning: robot path search (Dijkstra kernel)", "sim/paths.py", "_dijkstra_kernel"),
     ("planning: predictions", "sim/predictions.py", "predict"),
     ("planning: DA distance fields outside the B&B kernel", "sim/distances.py", "distances"),
@@ -61,7 +63,7 @@ PROFILE_PARTS = (
         "planners/distance_advantage.py",
         "_branch_and_bound_kernel",
     ),
-    ("planning: IG tree of paths", "sim/gain.py", "tree_of_paths"),
+    ("planning: IG tree of paths", "sim/gain.py", "tree_in_region"),
     ("planning: IG naive footprints", "sim/gain.py", "_gather_naive"),
     ("planning: IG true footprints", "sim/gain.py", "true"),
     ("planning: IG union along the tree", "sim/gain.py", "_tree_gain_kernel"),
