@@ -237,10 +237,11 @@ def test_tree_in_region_is_the_tree_of_paths_with_depths_and_its_region(stride):
     goals = rng.choice(res.settled[1:], size=25, replace=False)
     nodes, parent, is_goal, goal_node = tree_of_paths(res.pred, res.source, goals)
     index = np.full(h * wd, -1, dtype=np.int64)
-    got = tree_in_region(
+    t = tree_in_region(
         res.pred, res.n_orth, res.n_diag, res.source, goals, stride, p, (h, wd), index
     )
-    g_nodes, g_parent, g_is_goal, g_goal_node, depth, rows, cols, use, box = got
+    g_nodes, g_parent, g_is_goal, g_goal_node = t.nodes, t.parent, t.is_goal, t.goal_node
+    depth, rows, cols, use, box = t.depth, t.rows, t.cols, t.use, t.box
     for a, b in (
         (g_nodes, nodes),
         (g_parent, parent),

@@ -1023,6 +1023,37 @@ def _tree_kernel(
     return nodes[:n].copy(), parent[:n].copy(), is_goal
 
 
+@dataclass(frozen=True, eq=False)
+class TreeInRegion:
+    """The tree of paths (:func:`tree_of_paths`) and what the gain along it needs.
+
+    Parameters
+    ----------
+    nodes, parent, is_goal, goal_node : ndarray
+        The tree, as :func:`tree_of_paths` gives it.
+    depth : ndarray of shape (M,), int64
+        Each node's path length in steps.
+    rows, cols : ndarray of shape (M,), int64
+        Each node's cell relative to ``box``.
+    use : ndarray of shape (M,), bool
+        Nodes that are sampled (``depth % stride == 0`` and depth > 0) or goals.
+    box : tuple of int
+        ``(r0, r1, c0, c1)``, half-open bounds of the cells within ``p`` of a node, clipped
+        to the grid.
+
+    """
+
+    nodes: NDArray[np.int64]
+    parent: NDArray[np.int64]
+    is_goal: NDArray[np.bool_]
+    goal_node: NDArray[np.int64]
+    depth: NDArray[np.int64]
+    rows: NDArray[np.int64]
+    cols: NDArray[np.int64]
+    use: NDArray[np.bool_]
+    box: tuple[int, int, int, int]
+
+
 def tree_in_region(
     pred: NDArray[np.int64],
     n_orth: NDArray[np.int32],
@@ -1033,31 +1064,18 @@ def tree_in_region(
     p: int,
     shape: tuple[int, int],
     index: NDArray[np.int64],
-) -> tuple[
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.bool_],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.bool_],
-    tuple[int, int, int, int],
-]:
-    """:func:`tree_of_paths` and what the gain along it needs, in one compiled pass.
+) -> TreeInRegion:
+    """Return the :class:`TreeInRegion` of the paths to ``goals``, in one compiled pass.
 
-    Returns ``(nodes, parent, is_goal, goal_node, depth, rows, cols, use, box)``: the tree
-    as :func:`tree_of_paths` gives it; each node's path depth in steps; its row and column
-    relative to ``box``, the half-open bounds ``(r0, r1, c0, c1)`` of the cells within
-    ``p`` of a node, clipped to the grid of ``shape``; and which nodes are sampled
-    (``depth % stride == 0`` and depth > 0) or goals. ``index`` is a work array, all -1,
+    ``pred``, ``n_orth`` and ``n_diag`` are a search's (:class:`~darepro.sim.paths.SearchResult`),
+    ``shape`` the grid's, ``p`` the footprints' radius; ``index`` is a work array, all -1,
     returned all -1 (:func:`tree_of_paths`).
     """
-    nodes, parent, is_goal, goal_node, depth, rows, cols, use, bounds = _tree_region_kernel(
+    nodes, parent, is_goal, goal_node, depth, rows, cols, use, b = _tree_region_kernel(
         pred, n_orth, n_diag, source, goals, index, stride, p, shape[0], shape[1]
     )
-    box = (int(bounds[0]), int(bounds[1]), int(bounds[2]), int(bounds[3]))
-    return nodes, parent, is_goal, goal_node, depth, rows, cols, use, box
+    box = (int(b[0]), int(b[1]), int(b[2]), int(b[3]))
+    return TreeInRegion(nodes, parent, is_goal, goal_node, depth, rows, cols, use, box)
 
 
 @numba.njit(cache=True)
@@ -1083,7 +1101,10 @@ def _tree_region_kernel(
     NDArray[np.bool_],
     NDArray[np.int64],
 ]:  # pragma: no cover - compiled
-    """:func:`_tree_kernel`, with each node's depth, row and column read as it is added."""
+    """Run :func:`_tree_kernel`, then read each node's depth, region cell and sampling flag.
+
+    The fields of :class:`TreeInRegion`, in order, with ``box`` as an array.
+    """
     nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
     m = nodes.shape[0]
     goal_node = np.empty(goals.shape[0], dtype=np.int64)

@@ -304,7 +304,7 @@ def gains_along_paths(
         index = ctx.services.cache.get("ig_tree_index")
         if index is None:
             index = ctx.services.cache["ig_tree_index"] = np.full(h * w, -1, dtype=np.int64)
-        nodes, parent, is_goal, goal_node, depth, rows, cols, use, box = tree_in_region(
+        tree = tree_in_region(
             res.pred,
             res.n_orth,
             res.n_diag,
@@ -315,6 +315,8 @@ def gains_along_paths(
             (h, w),
             index,
         )
+        nodes, parent, is_goal, goal_node = tree.nodes, tree.parent, tree.is_goal, tree.goal_node
+        depth, rows, cols, use, box = tree.depth, tree.rows, tree.cols, tree.use, tree.box
     r0, _, c0, _ = box
     if params.gain == "true":
         unknown = pack_rows(m.grid[box[0] : box[1], box[2] : box[3]] == UNKNOWN)
