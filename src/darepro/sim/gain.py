@@ -706,6 +706,11 @@ def _gather_true(
     return missing
 
 
+DEFAULT_CAPACITY = 1 << 17
+"""Most viewpoints a :class:`FootprintCache` allocates for at first (about 130 MB of
+address space at the defaults, mapped in only as it fills)."""
+
+
 class FootprintCache:
     """Per-episode cache of footprints, in compiled-friendly arrays indexed by cell.
 
@@ -718,8 +723,12 @@ class FootprintCache:
         First ray angle of the episode, radians.
     sensor : SensorConfig
         Sensor of the would-be scans (its ``n_rays`` may be a subsample of the lidar's).
-    capacity : int
-        Initial number of viewpoints the store holds (it grows as needed).
+    capacity : int, optional
+        Initial number of viewpoints the store holds (it grows as needed). Default: one per
+        grid cell, up to :data:`DEFAULT_CAPACITY`, so that on maps of an office's size it
+        never grows: its arrays are allocated zeroed, and the operating system maps the
+        pages in as slots are first written, so unused capacity costs no memory, while each
+        growth copied the whole store (2.5% of an office IG episode in five doublings).
 
     """
 
@@ -729,7 +738,7 @@ class FootprintCache:
         frame: GridFrame,
         theta0: float,
         sensor: SensorConfig,
-        capacity: int = 4096,
+        capacity: int | None = None,
     ) -> None:
         self.world = world
         self.frame = frame
@@ -745,7 +754,8 @@ class FootprintCache:
         self._seen: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
         self._epoch = 0
         self._last_occ = np.zeros(frame.shape, dtype=np.bool_)
-        self._grow(capacity)
+        cells = frame.shape[0] * frame.shape[1]
+        self._grow(min(cells, DEFAULT_CAPACITY) if capacity is None else capacity)
         self.computed = 0
         self.rays_walked = 0
 
