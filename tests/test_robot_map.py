@@ -9,7 +9,7 @@ from darepro.grid import FREE, OCCUPIED
 from darepro.sim.episode import run_episode
 from darepro.sim.lidar import first_ray_angle, scan
 from darepro.sim.mapping import footprint
-from darepro.sim.robot_map import RobotMap, _count_in
+from darepro.sim.robot_map import RobotMap
 from darepro.world import load_world
 from darepro.world.starts import start_cells
 
@@ -26,7 +26,7 @@ def _replay(world, cells, theta0, sensor, cap):
         sc = scan(world.index, world.frame.center_of(cell), theta0, sensor)
         ua = a.observe(footprint(sc, world.frame, a.grid), cell)
         ub, inside = b.observe_scan(sc, world.frame, cell, world.interior)
-        assert inside == _count_in(world.interior, ua)
+        assert inside == ua.n_known_in(world.interior)
         assert np.array_equal(ua.new_free, ub.new_free)
         assert np.array_equal(ua.new_occupied, ub.new_occupied)
         assert ua.new_unobservable == ub.new_unobservable

@@ -232,9 +232,7 @@ class Episode:
                 sc = thin_scan(world.index, xy, self.theta0, cfg.sensor)
                 t1 = time.perf_counter()
                 upd = robot_map.observe_rays(integrate_rays(robot_map.grid, sc, frame), at)
-                for cells in (upd.new_free, upd.new_occupied):
-                    if len(cells):
-                        known_interior += int(interior[cells[:, 0], cells[:, 1]].sum())
+                known_interior += upd.n_known_in(interior)
             else:
                 sc = scan(world.index, xy, self.theta0, cfg.sensor)
                 t1 = time.perf_counter()

@@ -1081,58 +1081,78 @@ def tree_in_region(
     ``shape`` the grid's, ``p`` the footprints' radius; ``index`` is a work array, all -1,
     returned all -1 (:func:`tree_of_paths`).
     """
-    nodes, parent, is_goal, goal_node, depth, rows, cols, use, b = _tree_region_kernel(
-        pred, n_orth, n_diag, source, goals, index, stride, p, shape[0], shape[1]
+    nodes, parent, is_goal, goal_node, depth = _tree_depth_kernel(
+        pred, n_orth, n_diag, source, goals, index
     )
+    return tree_region(nodes, parent, is_goal, goal_node, depth, stride, p, shape)
+
+
+def tree_region(
+    nodes: NDArray[np.int64],
+    parent: NDArray[np.int64],
+    is_goal: NDArray[np.bool_],
+    goal_node: NDArray[np.int64],
+    depth: NDArray[np.int64],
+    stride: int,
+    p: int,
+    shape: tuple[int, int],
+) -> TreeInRegion:
+    """Return the :class:`TreeInRegion` of a given tree (its region read in one compiled pass)."""
+    rows, cols, use, b = _region_kernel(nodes, is_goal, depth, stride, p, shape[0], shape[1])
     box = (int(b[0]), int(b[1]), int(b[2]), int(b[3]))
     return TreeInRegion(nodes, parent, is_goal, goal_node, depth, rows, cols, use, box)
 
 
 @numba.njit(cache=True)
-def _tree_region_kernel(
+def _tree_depth_kernel(
     pred: NDArray[np.int64],
     n_orth: NDArray[np.int32],
     n_diag: NDArray[np.int32],
     source: int,
     goals: NDArray[np.int64],
     index: NDArray[np.int64],
+) -> tuple[
+    NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]
+]:  # pragma: no cover - compiled
+    """Run :func:`_tree_kernel`; also return each goal's node and each node's depth in steps.
+
+    ``index`` is cleared again.
+    """
+    nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
+    goal_node = np.empty(goals.shape[0], dtype=np.int64)
+    for k in range(goals.shape[0]):
+        goal_node[k] = index[goals[k]]
+    depth = np.empty(nodes.shape[0], dtype=np.int64)
+    for i in range(nodes.shape[0]):
+        v = nodes[i]
+        index[v] = -1
+        depth[i] = np.int64(n_orth[v]) + np.int64(n_diag[v])
+    return nodes, parent, is_goal, goal_node, depth
+
+
+@numba.njit(cache=True)
+def _region_kernel(
+    nodes: NDArray[np.int64],
+    is_goal: NDArray[np.bool_],
+    depth: NDArray[np.int64],
     stride: int,
     p: int,
     h: int,
     w: int,
 ) -> tuple[
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.bool_],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.int64],
-    NDArray[np.bool_],
-    NDArray[np.int64],
+    NDArray[np.int64], NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64]
 ]:  # pragma: no cover - compiled
-    """Run :func:`_tree_kernel`, then read each node's depth, region cell and sampling flag.
-
-    The fields of :class:`TreeInRegion`, in order, with ``box`` as an array.
-    """
-    nodes, parent, is_goal = _tree_kernel(pred, source, goals, index)
+    """Each node's row and column relative to the region, its sampling flag, the region."""
     m = nodes.shape[0]
-    goal_node = np.empty(goals.shape[0], dtype=np.int64)
-    for k in range(goals.shape[0]):
-        goal_node[k] = index[goals[k]]
-    depth = np.empty(m, dtype=np.int64)
     rows = np.empty(m, dtype=np.int64)
     cols = np.empty(m, dtype=np.int64)
     use = np.empty(m, dtype=np.bool_)
     rmin, rmax, cmin, cmax = h, -1, w, -1
     for i in range(m):
-        v = nodes[i]
-        index[v] = -1
-        d = np.int64(n_orth[v]) + np.int64(n_diag[v])
-        depth[i] = d
+        d = depth[i]
         use[i] = is_goal[i] or (d > 0 and d % stride == 0)
-        r = v // w
-        c = v - r * w
+        r = nodes[i] // w
+        c = nodes[i] - r * w
         rows[i] = r
         cols[i] = c
         rmin, rmax = min(rmin, r), max(rmax, r)
@@ -1142,8 +1162,7 @@ def _tree_region_kernel(
     for i in range(m):
         rows[i] -= r0
         cols[i] -= c0
-    bounds = np.array([r0, r1, c0, c1], dtype=np.int64)
-    return nodes, parent, is_goal, goal_node, depth, rows, cols, use, bounds
+    return rows, cols, use, np.array([r0, r1, c0, c1], dtype=np.int64)
 
 
 def region_layers(

@@ -118,10 +118,8 @@ def predict(
     shape = (window.r1 - window.r0, window.c1 - window.c0)
     out = np.empty(shape, dtype=np.uint8)
     mask = np.empty(shape, dtype=np.bool_)
-    if c_p <= 0.0:
-        within = np.zeros((0, 0), dtype=np.bool_)  # (not read)
-    elif math.isinf(c_p):
-        within = np.ones((0, 0), dtype=np.bool_)  # empty: every cell is in range
+    if c_p <= 0.0 or math.isinf(c_p):  # nothing predicted, or every cell in range
+        within = np.zeros((0, 0), dtype=np.bool_)
     else:
         within = _within_range_of_known(grid, window, c_p)
     _predict_kernel(grid, prediction_occupied, window.r0, window.c0, c_p > 0.0, within, out, mask)

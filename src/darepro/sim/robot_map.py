@@ -56,6 +56,16 @@ class MapUpdate:
         """Cells that turned from unknown to known."""
         return int(self.new_free.shape[0] + self.new_occupied.shape[0])
 
+    def n_known_in(self, mask: NDArray[np.bool_] | None) -> int:
+        """Cells of ``mask`` among those that turned from unknown to known (0 without one)."""
+        if mask is None:
+            return 0
+        n = 0
+        for cells in (self.new_free, self.new_occupied):
+            if len(cells):
+                n += int(mask[cells[:, 0], cells[:, 1]].sum())
+        return n
+
     @property
     def n_changed(self) -> int:
         """Cells whose state changed (unknown to known, and free to occupied)."""
@@ -148,7 +158,7 @@ class RobotMap:
         """
         if self.frontier_rule != "adjacent8":
             upd = self.observe(footprint(scan, frame, self.grid), robot)
-            return upd, _count_in(interior, upd)
+            return upd, upd.n_known_in(interior)
         table, row0, col0 = footprint_table(scan, frame)
         size = 2 * table.radius + 1
         if self._patch.shape[0] != size:
@@ -256,17 +266,6 @@ class RobotMap:
             raise RuntimeError("wall penalty out of step with the grid")
 
 
-def _count_in(mask: NDArray[np.bool_] | None, upd: MapUpdate) -> int:
-    """Cells of ``mask`` among those ``upd`` made known (0 without a mask)."""
-    if mask is None:
-        return 0
-    n = 0
-    for cells in (upd.new_free, upd.new_occupied):
-        if len(cells):
-            n += int(mask[cells[:, 0], cells[:, 1]].sum())
-    return n
-
-
 @numba.njit(cache=True)
 def _observe_kernel(
     ranges: NDArray[np.float64],
@@ -338,16 +337,15 @@ def _observe_kernel(
     nr0, nr1 = max(rr - 1, 0), min(rr + 2, h)
     nc0, nc1 = max(rc - 1, 0), min(rc + 2, w)
     n_unobs = _mark_unobservable(grid, unobservable, nr0, nr1, nc0, nc1)
-    # the changed box: the new cells' bounds, and the robot's neighbours if any turned
-    # unobservable (what _after_scan's _bbox and _union give)
+    # the changed box, as _after_scan's _bbox and _union give it: the new cells' bounds,
+    # and the robot's neighbours if any turned unobservable
     b0, b1, e0, e1 = h, -1, w, -1
-    for k in range(n_free):
-        b0, b1 = min(b0, free[k, 0]), max(b1, free[k, 0] + 1)
-        e0, e1 = min(e0, free[k, 1]), max(e1, free[k, 1] + 1)
-    f0, f1, g0, g1 = b0, b1, e0, e1
-    for k in range(n_occ):
-        b0, b1 = min(b0, occ[k, 0]), max(b1, occ[k, 0] + 1)
-        e0, e1 = min(e0, occ[k, 1]), max(e1, occ[k, 1] + 1)
+    if n_free:
+        b0, b1, e0, e1 = _bbox_kernel(free[:n_free])
+    f0, f1, g0, g1 = b0, b1, e0, e1  # the free cells' box, for the wall penalty
+    if n_occ:
+        o0, o1, q0, q1 = _bbox_kernel(occ[:n_occ])
+        b0, b1, e0, e1 = min(b0, o0), max(b1, o1), min(e0, q0), max(e1, q1)
     if n_unobs:
         b0, b1, e0, e1 = min(b0, nr0), max(b1, nr1), min(e0, nc0), max(e1, nc1)
     d_frontier = 0

@@ -12,8 +12,13 @@ from numpy.typing import NDArray
 
 from darepro.config import SensorConfig, spec
 from darepro.errors import ConfigError
-from darepro.grid import UNKNOWN
-from darepro.sim.gain import FootprintCache, pack_rows, region_layers, tree_gains, tree_in_region
+from darepro.sim.gain import (
+    FootprintCache,
+    region_layers,
+    tree_gains,
+    tree_in_region,
+    tree_region,
+)
 from darepro.sim.paths import SearchResult
 from darepro.sim.planners import register_planner
 from darepro.sim.planners.base import Decision, PlanningContext
@@ -286,20 +291,16 @@ def gains_along_paths(
     if at_goal:
         # One scan at the goal only: every goal is its own branch below the source.
         k = len(goals)
-        nodes = np.concatenate([[res.source], goals]).astype(np.int64)
-        parent = np.concatenate([[-1], np.zeros(k, np.int64)]).astype(np.int64)
-        is_goal = np.concatenate([[False], np.ones(k, np.bool_)])
-        goal_node = np.arange(1, k + 1, dtype=np.int64)
-        depth = np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64)
-        rr, cc = nodes // w, nodes % w
-        use = is_goal | ((depth > 0) & (depth % params.path_stride == 0))
-        box = (
-            max(0, int(rr.min()) - p),
-            min(h, int(rr.max()) + p + 1),
-            max(0, int(cc.min()) - p),
-            min(w, int(cc.max()) + p + 1),
+        tree = tree_region(
+            np.concatenate([[res.source], goals]).astype(np.int64),
+            np.concatenate([[-1], np.zeros(k, np.int64)]).astype(np.int64),
+            np.concatenate([[False], np.ones(k, np.bool_)]),
+            np.arange(1, k + 1, dtype=np.int64),
+            np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64),
+            params.path_stride,
+            p,
+            (h, w),
         )
-        rows, cols = rr - box[0], cc - box[2]
     else:
         index = ctx.services.cache.get("ig_tree_index")
         if index is None:
@@ -315,33 +316,27 @@ def gains_along_paths(
             (h, w),
             index,
         )
-        nodes, parent, is_goal, goal_node = tree.nodes, tree.parent, tree.is_goal, tree.goal_node
-        depth, rows, cols, use, box = tree.depth, tree.rows, tree.cols, tree.use, tree.box
-    r0, _, c0, _ = box
+    # Rays from the nodes stay within p cells of them: the region is all they read.
+    unknown, occ = region_layers(m.grid, view.predicted_grid, view.window.bounds, tree.box)
+    fp_row = np.zeros(len(tree.nodes), dtype=np.int64)  # (the rows of unused nodes are not read)
+    used = tree.nodes[tree.use]
     if params.gain == "true":
-        unknown = pack_rows(m.grid[box[0] : box[1], box[2] : box[3]] == UNKNOWN)
+        fp_row[tree.use] = cache.true_rows(used)
     else:
-        # Rays from the nodes stay within p cells of them: the region is all they read.
-        unknown, occ = region_layers(m.grid, view.predicted_grid, view.window.bounds, box)
-    fp_row = np.zeros(len(nodes), dtype=np.int64)  # (the rows of unused nodes are not read)
-    used = np.flatnonzero(use)
-    if params.gain == "true":
-        fp_row[used] = cache.true_rows(nodes[used])
-    else:
-        fp_row[used] = cache.naive_rows(nodes[used], occ, (r0, c0))
+        fp_row[tree.use] = cache.naive_rows(used, occ, (tree.box[0], tree.box[2]))
     out = tree_gains(
-        parent,
-        depth,
-        is_goal,
-        use,
-        rows,
-        cols,
+        tree.parent,
+        tree.depth,
+        tree.is_goal,
+        tree.use,
+        tree.rows,
+        tree.cols,
         cache.store,
         unknown,
         params.path_stride,
         fp_row,
     )
-    return out[goal_node]
+    return out[tree.goal_node]
 
 
 def ray_gains_at(ctx: PlanningContext, goals: NDArray[np.int64]) -> NDArray[np.int64]:
