@@ -33,8 +33,10 @@ from darepro.recording import (
     MapMetres,
     RecordingConfig,
     RecordingError,
+    decision_colors,
     record_episode,
     recording_config,
+    score_colors,
 )
 from darepro.sim.episode import Episode
 from darepro.sim.planners import planner_names, register_planner
@@ -346,6 +348,32 @@ def test_window_prediction_and_scores_are_drawn(tmp_path, windowed_planner):
     sizes = [len(p[0]) for p in preds]
     assert 1 in sizes and len(preds) <= res.plans
     assert "gain=1.5" in rec.values("/details", "TextLog:text")[0][0]
+
+
+def test_decision_colours_are_each_decisions_own_score_colours():
+    # one flush colours every decision at once; each keeps its own scale, as score_colors
+    rng = np.random.default_rng(3)
+    specials = [math.nan, math.inf, -math.inf, 2.0]
+    groups = [[], [7.0], [math.nan], [1.0, 1.0], [math.nan, math.nan], [math.inf, 3.0, 1.0]]
+    for _ in range(200):
+        n = int(rng.integers(0, 9))
+        g = rng.normal(size=n) * 10.0 ** rng.integers(-3, 4)
+        for i in range(n):
+            if rng.random() < 0.15:
+                g[i] = specials[int(rng.integers(0, 4))]
+        groups.append(g.tolist())
+    counts = np.array([len(g) for g in groups])
+    scores = np.array([x for g in groups for x in g], dtype=np.float64)
+    expected = np.concatenate(
+        [
+            np.full((len(g), 3), [253, 231, 37], np.uint8)
+            if len(g) == 1
+            else score_colors(np.array(g, dtype=np.float64)).reshape(-1, 3)
+            for g in groups
+        ]
+    )
+    assert np.array_equal(decision_colors(scores, counts), expected)
+    assert decision_colors(np.zeros(0), np.array([0, 0])).shape == (0, 3)
 
 
 # ---------------------------------------------------------------------- files

@@ -207,6 +207,40 @@ def score_colors(scores: NDArray[np.float64]) -> NDArray[np.uint8]:
     return out
 
 
+def decision_colors(scores: NDArray[np.float64], counts: NDArray[np.int64]) -> NDArray[np.uint8]:
+    """:func:`score_colors` of consecutive decisions at once, shape (sum(counts), 3).
+
+    ``scores`` holds the decisions' candidate scores one after another, ``counts`` how many
+    each has. Each decision is coloured on its own scale, the same colours as
+    :func:`score_colors` gives it, and a lone candidate gets the top colour.
+
+    >>> decision_colors(np.array([0.0, 1.0, 5.0]), np.array([2, 1])).tolist()
+    [[68, 1, 84], [253, 231, 37], [253, 231, 37]]
+    """
+    s = np.asarray(scores, dtype=np.float64)
+    counts = np.asarray(counts, dtype=np.int64)
+    out = np.full((len(s), 3), 128, dtype=np.uint8)
+    if not len(s):
+        return out
+    group = np.repeat(np.arange(len(counts)), counts)
+    ok = np.isfinite(s)
+    starts = np.cumsum(counts) - counts
+    nonempty = counts > 0
+    lo = np.full(len(counts), np.inf)
+    hi = np.full(len(counts), -np.inf)
+    lo[nonempty] = np.minimum.reduceat(np.where(ok, s, np.inf), starts[nonempty])
+    hi[nonempty] = np.maximum.reduceat(np.where(ok, s, -np.inf), starts[nonempty])
+    lo_s, hi_s = lo[group[ok]], hi[group[ok]]
+    spread = hi_s > lo_s
+    t = np.full(int(ok.sum()), 0.5)
+    t[spread] = (s[ok][spread] - lo_s[spread]) / (hi_s[spread] - lo_s[spread])
+    knots = np.linspace(0.0, 1.0, len(_SCORE_RAMP))
+    rgb = np.stack([np.interp(t, knots, _SCORE_RAMP[:, k]) for k in range(3)], axis=1)
+    out[ok] = np.round(rgb).astype(np.uint8)
+    out[(counts == 1)[group]] = _TOP
+    return out
+
+
 def map_blueprint() -> rrb.Blueprint:
     """Return the default layout: the map beside time series, the decision log and the episode."""
     trail = [
@@ -642,15 +676,13 @@ class EpisodeRecorder:
         counts = np.array([len(d.candidates) for d in ds])
         cand = np.concatenate([np.asarray(d.candidates, np.int64).reshape(-1, 2) for d in ds])
         scores = np.concatenate([np.asarray(d.candidate_scores, np.float64) for d in ds])
-        colors = np.concatenate(
-            [score_colors(d.candidate_scores) if len(d.candidates) != 1 else _TOP for d in ds]
-        )
+        colors = decision_colors(scores, counts)
         rec.send_columns(
             "/world/plan/candidates",
             index,
             [
                 *rr.Points2D.columns(positions=m.of_cells(cand), colors=colors).partition(counts),
-                *rr.AnyValues.columns(score=scores).partition(counts),
+                *rr.AnyValues.columns(score=pa.array(scores)).partition(counts),
             ],
         )
         rows = self._buf.window_rows
