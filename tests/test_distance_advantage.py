@@ -1,5 +1,7 @@
 """Distance advantage: exact branch and bound, and the situation of the paper's Fig. 2."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -138,6 +140,44 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
         assert np.all(bound >= exact - 1e-9 * (1 + exact))
         all_y = (b[:, None] + y).sum(axis=1)
         assert np.all(bound <= all_y + 1e-9 * (1 + all_y))
+
+
+def test_pair_bound_with_runs_in_registers_equals_the_reference_kernel_bit_for_bit():
+    """The branch and bound's pair bound (bin sums carried while a bin repeats) against
+    _pair_bound_kernel (every cell added into its bin's slot): the same floats, on
+    smooth fields (long runs in one bin), noise (a new bin every cell), a constant
+    difference (one bin) and differences on the bin edges."""
+    from darepro.sim.planners.distance_advantage import (
+        _gather_differences,
+        _pair_bound_kernel,
+        _pair_bound_runs_kernel,
+    )
+
+    rng = np.random.default_rng(5)
+    cases = []
+    for _ in range(60):
+        n = int(rng.integers(1, 3000))
+        x = np.cumsum(rng.choice([0.0, 1.0, math.sqrt(2)], n))
+        cases.append((x, np.abs(x[::-1] + rng.normal(0, 3, n))))  # slowly varying z
+        cases.append((rng.uniform(0, 60, n), rng.uniform(0, 60, n)))  # z jumps every cell
+        cases.append((x, x + 2.5))  # one value of z: hi == lo
+        edges = rng.integers(0, 9, n) * 0.25  # z on bin edges (bins of 1/16 or 1/128)
+        cases.append((x + edges, x.copy()))
+    for x, y in cases:
+        n = len(x)
+        a = rng.uniform(0, 30, 25)
+        b = np.concatenate([rng.uniform(0, 30, 20), a[:5] + (y - x)[:1]])
+        want = np.empty(len(a))
+        got = np.empty(len(a))
+        for bins in (16, 128):
+            _pair_bound_kernel(x, y, a, b, bins, want)
+            dist = np.concatenate([[np.inf], y])  # cell q + 1 of the field holds y[q]
+            y2, z = np.empty(n), np.empty(n)
+            lo, hi = _gather_differences(dist, np.arange(1, n + 1), x, y2, z)
+            assert np.array_equal(y2, y)
+            assert (lo, hi) == ((x - y).min(), (x - y).max())
+            _pair_bound_runs_kernel(x, y2, z, lo, hi, a, b, bins, got)
+            assert np.array_equal(got, want)
 
 
 @pytest.mark.parametrize("extent", ["window", "all"])
