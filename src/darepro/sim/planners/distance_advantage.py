@@ -353,7 +353,28 @@ def _pair_bound_kernel(
         cnt[q + 1] += 1
         sx[q + 1] += x[s]
         sy[q + 1] += y[s]
-    for q in range(bins):  # prefix sums: entry m covers bins 0 .. m-1
+    _bounds_from_bins(cnt, sx, sy, n, lo, width, a, b, out)
+
+
+@numba.njit(cache=True)
+def _bounds_from_bins(
+    cnt: NDArray[np.int64],
+    sx: NDArray[np.float64],
+    sy: NDArray[np.float64],
+    n: int,
+    lo: float,
+    width: float,
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """Each candidate's pair bound from the bins' counts and sums (slot ``q + 1``: bin ``q``).
+
+    The slots become prefix sums (entry ``m`` covers bins ``0 .. m-1``); candidate ``j``
+    takes the x branch in the ``m`` bins entirely at or below ``b_j - a_j``.
+    """
+    bins = cnt.shape[0] - 1
+    for q in range(bins):
         cnt[q + 1] += cnt[q]
         sx[q + 1] += sx[q]
         sy[q + 1] += sy[q]
@@ -430,14 +451,7 @@ def _pair_bound_runs_kernel(
         cnt[cur] = ac
         sx[cur] = ax
         sy[cur] = ay
-    for q in range(bins):  # prefix sums: entry m covers bins 0 .. m-1
-        cnt[q + 1] += cnt[q]
-        sx[q + 1] += sx[q]
-        sy[q + 1] += sy[q]
-    for j in range(a.shape[0]):
-        m = int(math.floor((b[j] - a[j] - lo) / width))
-        m = min(max(m, 0), bins)
-        out[j] = a[j] * cnt[m] + sx[m] + b[j] * (n - cnt[m]) + (sy[bins] - sy[m])
+    _bounds_from_bins(cnt, sx, sy, n, lo, width, a, b, out)
 
 
 def distance_advantage_exhaustive(
