@@ -186,6 +186,13 @@ NORTH_UP = rr.Transform3D(scale=(1.0, -1.0, 1.0))
 """The static transform of ``/world``: mirrors y, so that a 2D view (y down) shows north up."""
 
 
+def _ramp(t: NDArray[np.float64]) -> NDArray[np.uint8]:
+    """RGB colours of positions ``t`` in [0, 1] along :data:`_SCORE_RAMP`, shape (M, 3)."""
+    knots = np.linspace(0.0, 1.0, len(_SCORE_RAMP))
+    rgb = np.stack([np.interp(t, knots, _SCORE_RAMP[:, k]) for k in range(3)], axis=1)
+    return np.round(rgb).astype(np.uint8)
+
+
 def score_colors(scores: NDArray[np.float64]) -> NDArray[np.uint8]:
     """RGB colours of scores, dark for the lowest to bright for the highest, shape (M, 3).
 
@@ -201,9 +208,7 @@ def score_colors(scores: NDArray[np.float64]) -> NDArray[np.uint8]:
         return out
     lo, hi = float(s[ok].min()), float(s[ok].max())
     t = (s[ok] - lo) / (hi - lo) if hi > lo else np.full(int(ok.sum()), 0.5)
-    knots = np.linspace(0.0, 1.0, len(_SCORE_RAMP))
-    rgb = np.stack([np.interp(t, knots, _SCORE_RAMP[:, k]) for k in range(3)], axis=1)
-    out[ok] = np.round(rgb).astype(np.uint8)
+    out[ok] = _ramp(t)
     return out
 
 
@@ -234,9 +239,7 @@ def decision_colors(scores: NDArray[np.float64], counts: NDArray[np.int64]) -> N
     spread = hi_s > lo_s
     t = np.full(int(ok.sum()), 0.5)
     t[spread] = (s[ok][spread] - lo_s[spread]) / (hi_s[spread] - lo_s[spread])
-    knots = np.linspace(0.0, 1.0, len(_SCORE_RAMP))
-    rgb = np.stack([np.interp(t, knots, _SCORE_RAMP[:, k]) for k in range(3)], axis=1)
-    out[ok] = np.round(rgb).astype(np.uint8)
+    out[ok] = _ramp(t)
     out[(counts == 1)[group]] = _TOP
     return out
 
