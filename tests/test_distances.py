@@ -14,6 +14,7 @@ def test_bucket_dijkstra_matches_scikit_image(seed):
     ref = path_lengths_reference(p, src)
     finite = np.isfinite(ref)
     assert np.array_equal(np.isfinite(d), finite)
+    assert np.all(d[~finite] == np.inf)  # walls read inf, not the search's starting -inf
     np.testing.assert_allclose(d[finite], ref[finite], atol=1e-9)
     assert count == finite.sum()
     assert total == pytest.approx(ref[finite].sum(), rel=1e-12)
@@ -50,14 +51,14 @@ def test_a_search_stopped_when_its_watched_cells_settle_gives_them_their_final_d
         p = rng.random((40, 50)) > 0.25
         g = WindowGraph(p)
         src = int(rng.choice(np.flatnonzero(g._passable)))
-        full = np.full(g._passable.shape[0], np.inf)
-        _dial_kernel(g._passable, src, full, g._buckets, g._ortho, g._diag, g._passable, -1)
+        full = g._blank.copy()
+        _dial_kernel(src, full, g._buckets, g._ortho, g._diag, g._passable, -1)
         watched = np.zeros_like(g._passable)
         watched.reshape(42, 52)[5:20, 10:30] = True
         reached = watched & np.isfinite(full)
-        part = np.full_like(full, np.inf)
+        part = g._blank.copy()
         n = int(reached.sum())
-        _dial_kernel(g._passable, src, part, g._buckets, g._ortho, g._diag, watched, n)
+        _dial_kernel(src, part, g._buckets, g._ortho, g._diag, watched, n)
         assert np.array_equal(part[reached], full[reached])
         if n and reached.sum() < np.isfinite(full).sum():
             assert np.isinf(part).sum() >= np.isinf(full).sum()  # it stopped no later

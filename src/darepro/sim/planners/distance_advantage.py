@@ -125,7 +125,7 @@ def _argmax_distance_advantage(
     evaluated = np.zeros(k, dtype=np.bool_)
     dist = np.empty(graph._passable.shape[0], dtype=np.float64)
     best = _branch_and_bound_kernel(
-        graph._passable,
+        graph._blank,
         graph._ortho,
         graph._diag,
         graph._buckets,
@@ -240,7 +240,7 @@ def branch_and_bound_plain(
 
 @numba.njit(cache=True)
 def _branch_and_bound_kernel(
-    passable: NDArray[np.bool_],
+    blank: NDArray[np.float64],
     ortho: NDArray[np.int64],
     diag: NDArray[np.int64],
     buckets: NDArray[np.int64],
@@ -259,11 +259,13 @@ def _branch_and_bound_kernel(
 ) -> int:  # pragma: no cover - compiled
     """:func:`branch_and_bound_plain` on a padded window graph; return the best index.
 
-    ``cells_p`` and ``r_idx``: padded flat indices of the candidates and of the cells of R
-    (row-major, the order of ``reach[in_r]``); ``a`` and ``x``: the robot's distances to
-    them. Fills ``farness`` and ``evaluated``. ``restricted``: the graph is the whole grid
-    and R its ``watched`` cells reached (``_RestrictedGraph``): a search stops when R has
-    settled and ``far`` is R's NumPy-ordered mean, as ``_RestrictedGraph.distances`` gives.
+    ``blank``: the graph's starting distances (``WindowGraph._blank``, ``-inf`` where no
+    path may go). ``cells_p`` and ``r_idx``: padded flat indices of the candidates and of
+    the cells of R (row-major, the order of ``reach[in_r]``); ``a`` and ``x``: the robot's
+    distances to them. Fills ``farness`` and ``evaluated``. ``restricted``: the graph is the
+    whole grid and R its ``watched`` cells reached (``_RestrictedGraph``): a search stops
+    when R has settled and ``far`` is R's NumPy-ordered mean, as
+    ``_RestrictedGraph.distances`` gives.
     """
     k = cells_p.shape[0]
     n = x.shape[0]
@@ -289,9 +291,9 @@ def _branch_and_bound_kernel(
             break
         if best >= 0 and (bi < best_score or (bi == best_score and i > best)):
             break
-        dist[:] = math.inf
+        dist[:] = blank
         stop = n if restricted else -1
-        total, count = _dial_kernel(passable, cells_p[i], dist, buckets, ortho, diag, watched, stop)
+        total, count = _dial_kernel(cells_p[i], dist, buckets, ortho, diag, watched, stop)
         lo, hi = _gather_differences(dist, r_idx, x, y, z)
         far = pairwise_sum(y, 0, n) / n if restricted else total / count
         farness[i] = far
