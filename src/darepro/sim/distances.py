@@ -40,7 +40,6 @@ class WindowGraph:
         # a search's starting distances: inf where a path may go, -inf elsewhere (walls and
         # the padding), so that no relaxation ever improves a cell it may not enter
         self._blank = np.where(self._passable, np.inf, -np.inf)
-        self._blocked = np.flatnonzero(~self._passable)
         self._width = pw
         n = pad.size
         self._buckets = np.empty((3, n), dtype=np.int64)  # written before read
@@ -73,7 +72,7 @@ class WindowGraph:
         total, count = _dial_kernel(
             src, dist, self._buckets, self._ortho, self._diag, self._passable, -1
         )
-        dist[self._blocked] = np.inf
+        np.abs(dist, out=dist)  # the walls' -inf back to inf (every length is >= 0)
         return dist.reshape(h + 2, w + 2)[1:-1, 1:-1], float(total), int(count)
 
 
@@ -109,7 +108,7 @@ def _dial_kernel(
 
     ``dist`` must come in as the graph's blank (``WindowGraph._blank``): ``inf`` on the
     passable cells, ``-inf`` on the others, which no path length is below, so a relaxation
-    needs no separate passability test (1.1x on captured searches); they leave ``-inf``.
+    needs no separate passability test (about 1.05x on captured searches); they leave ``-inf``.
     The search stops once ``stop_after`` cells of ``watched`` have settled; with
     ``stop_after < 0`` it runs to the end. Edge lengths (1 and sqrt 2) are at
     least the bucket width, so a cell is final when it is popped from its bucket: every
@@ -145,7 +144,7 @@ def _dial_kernel(
                 if watched_settled == stop_after:
                     return total, count
             # the eight relaxations written out: each gets its own branches, which the
-            # processor predicts per direction (1.2x against one loop over the offsets)
+            # processor predicts per direction (1.12x against one loop over the offsets)
             nd = du + 1.0
             v = u + o0
             old = dist[v]
