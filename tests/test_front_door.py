@@ -78,6 +78,32 @@ def test_the_readme_result_table_is_the_committed_table_one():
     assert sorted(got) == sorted(want)
 
 
+def test_the_readme_speed_table_is_the_benchmarks_pages_measurement():
+    """The README's public-code timings are the per-planner lines the benchmarks page quotes
+    (bench_conformance.py's output), rounded, so the two pages cannot drift apart."""
+    page = (ROOT / "docs" / "benchmarks.md").read_text(encoding="utf-8")
+    section = page.split("## The public code's traces")[1].split("\n## ")[0]
+    summary = section.split("planner traces")[1].split("```")[0].strip().splitlines()[1:]
+    want = []
+    for line in summary:
+        planner, n, ref, ours, _cpu, together, smallest = line.split()
+        want.append(
+            [
+                planner.upper(),
+                n,
+                f"{float(ref):.1f}",
+                f"{float(ours):.1f}",
+                f"{float(together.rstrip('x')):.0f}x",
+                smallest,
+            ]
+        )
+    readme = README.read_text(encoding="utf-8")
+    block = readme.split("| planner | traces |")[1].split("\n\n")[0].splitlines()[2:]
+    got = [[c.strip() for c in row.strip("|").split("|")] for row in block]
+    assert len(want) == 4
+    assert sorted(got) == sorted(want)
+
+
 def public_modules():
     """Every importable module of the package but the command line's and private ones."""
     src = ROOT / "src"
