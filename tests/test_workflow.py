@@ -83,9 +83,20 @@ def test_committed_results_do_not_stop_a_fresh_clone_from_running(tmp_path):
 
 
 def test_ablation_is_its_own_target(tmp_path):
-    """59 (planner, protocol) jobs of 10 starts each on the office; not part of `all`."""
+    """59 (planner, protocol) jobs of 10 starts each on the office; not part of `all`.
+
+    Run with the committed results/ in place, as in a fresh clone: the committed ablation
+    tables must not make Snakemake take the target as done.
+    """
     from darepro.analysis.ablation import jobs
 
+    tracked = subprocess.run(
+        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert "results/ABLATION.md" in tracked
+    for name in tracked:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / name, tmp_path / name)
     proc = _run(["ablation", "-n", "--cores", "2", "--quiet", "rules"], tmp_path)
     assert proc.returncode == 0, proc.stderr
 
@@ -95,6 +106,7 @@ def test_ablation_is_its_own_target(tmp_path):
 
     abl = counts(proc.stdout + proc.stderr)
     assert abl.get("ablation_episodes") == len(jobs(["office"])) == 59
+    assert abl.get("ablation_tables") == 1
     assert abl.get("ablation") == 1
     full = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
     assert "ablation_episodes" not in counts(full.stdout + full.stderr)

@@ -16,6 +16,11 @@ from darepro.analysis import ablation as ablation_plan
 
 ABLATION = f"{RESULTS}/ablation/episodes"
 ABLATION_STARTS = list(range(config["ablation"]["starts"]))
+ABLATION_RESULTS = [
+    f"{ABLATION}/{env}/{planner}/{sig}/s{k}/result.json"
+    for env, planner, sig in ablation_plan.jobs(config["ablation"]["envs"])
+    for k in ABLATION_STARTS
+]
 
 
 wildcard_constraints:
@@ -50,15 +55,20 @@ rule ablation_episodes:
         "{params.darepro} episode {params.args} --quiet > {log:q} 2>&1"
 
 
+# The target names the (git-ignored) episodes besides the tables, as `all` does: results/
+# holds committed copies of the ablation's tables, figure and report, which Snakemake would
+# otherwise take as up to date in a fresh clone.
 rule ablation:
+    input:
+        f"{RESULTS}/ABLATION.md",
+        ABLATION_RESULTS,
+
+
+rule ablation_tables:
     conda:
         "../envs/darepro.yaml"
     input:
-        [
-            f"{ABLATION}/{env}/{planner}/{sig}/s{k}/result.json"
-            for env, planner, sig in ablation_plan.jobs(config["ablation"]["envs"])
-            for k in ABLATION_STARTS
-        ],
+        ABLATION_RESULTS,
     output:
         csv=f"{RESULTS}/tables/ablation.csv",
         md=f"{RESULTS}/tables/ablation.md",
