@@ -283,7 +283,7 @@ def _read_runs(
     for k in range(starts):
         path = root / env / planner / sig / f"s{k}" / "result.json"
         if allow_missing and not path.exists():
-            return pd.DataFrame(columns=["start", "d_T_m", "finished", "start_cell", "result"])
+            return pd.DataFrame(columns=["start", "d_T_m", "finished", "start_xy", "result"])
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
@@ -293,11 +293,22 @@ def _read_runs(
                 "start": k,
                 "d_T_m": float(doc["d_T_m"]),
                 "finished": doc["termination"] == "no_reachable_frontier",
-                "start_cell": tuple(doc.get("start", {}).get("cell", ())),
+                # in metres: the walls switch moves the grid's frame, not the start
+                "start_xy": tuple(doc.get("start", {}).get("xy_m", ())),
                 "result": str(path),
             }
         )
     return pd.DataFrame.from_records(recs)
+
+
+def _same_starts(a: pd.Series, b: pd.Series) -> bool:
+    """Whether two runs start from the same places (metres, to 1e-9 m), start by start."""
+    if len(a) != len(b):
+        return False
+    for p, q in zip(a, b, strict=True):
+        if len(p) != len(q) or len(p) == 0 or not np.allclose(p, q, rtol=0.0, atol=1e-9):
+            return False
+    return True
 
 
 def _unpaired_ci(a: np.ndarray, b: np.ndarray, samples: int, seed: int) -> tuple[float, float]:
@@ -355,7 +366,7 @@ def ablation_table(
             paired = True
             ref = runs[(r.departs_from, p)] if r.departs_from is not None else cur.iloc[:0]
             if have[p] and len(ref) > 0:
-                paired = list(cur["start_cell"]) == list(ref["start_cell"])
+                paired = _same_starts(cur["start_xy"], ref["start_xy"])
                 if paired:
                     c = compare(paired_differences(cur, ref), samples, seed)
                     delta, low, high = c.mean, c.ci_low, c.ci_high
