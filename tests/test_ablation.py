@@ -93,11 +93,13 @@ def _fake_runs(root: Path, env: str, starts: int) -> None:
         for k in range(starts):
             d = base[planner] + 50.0 * ("mapping" in on) + 10.0 * k + rng.normal(0, 1)
             peak = {"nf": 40.0, "da": 20.0, "ig": 30.0}[planner]
-            cell = [k + (100 if "starts" in on else 0), 5]
+            # the starts switch moves the start; the walls switch moves the grid's frame only
+            col = k + (100 if "starts" in on else 0)
+            cell = [col + (36 if "walls" in on else 0), 5]
             doc = {
                 "d_T_m": d,
                 "termination": "no_reachable_frontier",
-                "start": {"cell": cell},
+                "start": {"cell": cell, "xy_m": [col * 0.25 + 0.125, 1.375]},
                 "curves": {
                     "distance_m": [0.0, d / 2, d],
                     "coverage_m2": [0.0, 5.0, 10.0],
@@ -119,6 +121,8 @@ def test_ablation_table_on_synthetic_runs(tmp_path):
     assert mapping["paired"]
     starts = t[(t["row"] == "paper+starts") & (t["planner"] == "nf")].iloc[0]
     assert not starts["paired"]
+    walls = t[(t["row"] == "paper+walls") & (t["planner"] == "nf")].iloc[0]
+    assert walls["paired"]  # other cells in another frame, the same places
     assert t["claims"].all()  # DA < NF < IG in every row
     paper = t[(t["row"] == "paper") & (t["planner"] == "da")].iloc[0]
     assert paper["ratio_nf"] == pytest.approx(0.8, abs=0.01)
@@ -251,3 +255,21 @@ def test_the_gap_table_splits_public_minus_paper_by_switch():
     assert rays.startswith("| rays | +10.0 (+10%) | +20.0 (+19%) | +0.0 | +0.0 |")
     rest = next(x for x in lines if x.startswith("| (not explained"))
     assert rest.startswith("| (not explained by one switch) | +5.0 (+5%) | -95.0 (-90%) |")
+
+
+def test_the_protocols_page_quotes_the_committed_ablation():
+    """docs/protocols.md's table of the two ends is results/tables/ablation.csv's rows."""
+    import csv
+
+    root = Path(__file__).resolve().parents[1]
+    with open(root / "results" / "tables" / "ablation.csv", newline="") as fh:
+        rec = {(r["row"], r["planner"]): r for r in csv.DictReader(fh) if r["env"] == "office"}
+    want = []
+    for row in ("paper", "public"):
+        mean = [f"{float(rec[(row, p)]['mean_m']):.1f}" for p in ("nf", "da", "ig")]
+        ratios = [f"{float(rec[(row, p)]['ratio_nf']):.3f}" for p in ("da", "ig")]
+        want.append([row, *mean, *ratios])
+    page = (root / "docs" / "protocols.md").read_text(encoding="utf-8")
+    block = page.split("<!-- ablation-ends:")[1].split("\n\n")[0].splitlines()[3:]
+    got = [[c.strip() for c in line.strip("|").split("|")] for line in block]
+    assert got == want
