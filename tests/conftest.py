@@ -1,7 +1,12 @@
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).parent))
+ROOT = Path(__file__).resolve().parents[1]
 
 
 OPT_IN = ("fuzz", "memory")
@@ -24,3 +29,16 @@ def pytest_collection_modifyitems(config, items):
         i.path for i in items if i.get_closest_marker("pipeline") or i.get_closest_marker("slow")
     }
     items.sort(key=lambda i: i.path not in heavy)
+
+
+@pytest.fixture
+def fresh_clone(tmp_path):
+    """``tmp_path`` holding what git tracks under results/, as a fresh clone has it."""
+    tracked = subprocess.run(
+        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert "results/REPORT.md" in tracked and "results/ABLATION.md" in tracked
+    for name in tracked:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / name, tmp_path / name)
+    return tmp_path

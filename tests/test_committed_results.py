@@ -6,23 +6,12 @@ numbers of the committed ``results/check.md``, and never a Python exception.
 """
 
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 ROW = re.compile(r"^\| `(?P<name>\w+)` \|.*\| (?P<verdict>[A-Za-z ]+) \| (?P<numbers>[^|]*) \|$")
-
-
-def _fresh_clone_results(tmp_path):
-    tracked = subprocess.run(
-        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout.split()
-    for name in tracked:
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(ROOT / name, tmp_path / name)
-    return tmp_path / "results"
 
 
 def _committed_verdicts():
@@ -34,14 +23,14 @@ def _committed_verdicts():
     return out
 
 
-def test_check_on_a_fresh_clone_agrees_with_the_committed_check(tmp_path):
-    results = _fresh_clone_results(tmp_path)
+def test_check_on_a_fresh_clone_agrees_with_the_committed_check(fresh_clone):
+    results = fresh_clone / "results"
     config = ROOT / "workflow" / "config.yaml"
     proc = subprocess.run(
         [sys.executable, "-m", "darepro.cli", "check", str(results), "--config", str(config)],
         capture_output=True,
         text=True,
-        cwd=tmp_path,
+        cwd=fresh_clone,
     )
     assert proc.returncode == 0, proc.stderr
     assert "Error(" not in proc.stdout and "Traceback" not in proc.stdout + proc.stderr

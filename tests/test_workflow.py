@@ -1,6 +1,5 @@
 """The Snakemake workflow: it parses, lints, dry-runs locally and through SLURM."""
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -62,19 +61,12 @@ def test_a_bad_config_is_rejected_when_the_workflow_loads(tmp_path):
     assert "0 is less than the minimum of 1" in out and "'starts'" in out
 
 
-def test_committed_results_do_not_stop_a_fresh_clone_from_running(tmp_path):
+def test_committed_results_do_not_stop_a_fresh_clone_from_running(fresh_clone):
     """With what git tracks under results/ in place, as in a fresh clone, every episode runs.
 
     Snakemake would otherwise take the committed tables and figures as up to date.
     """
-    tracked = subprocess.run(
-        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout.split()
-    assert "results/REPORT.md" in tracked
-    for name in tracked:
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(ROOT / name, tmp_path / name)
-    proc = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    proc = _run(["-n", "--cores", "2", "--quiet", "rules"], fresh_clone)
     assert proc.returncode == 0, proc.stderr
     out = proc.stdout + proc.stderr
     assert _episode_jobs(out) == {"episodes_0-4": 45, "episodes_5-9": 45}
@@ -82,7 +74,7 @@ def test_committed_results_do_not_stop_a_fresh_clone_from_running(tmp_path):
         assert any(line.split()[:1] == [rule] for line in out.splitlines()), rule
 
 
-def test_ablation_is_its_own_target(tmp_path):
+def test_ablation_is_its_own_target(fresh_clone):
     """59 (planner, protocol) jobs of 10 starts each on the office; not part of `all`.
 
     Run with the committed results/ in place, as in a fresh clone: the committed ablation
@@ -90,14 +82,7 @@ def test_ablation_is_its_own_target(tmp_path):
     """
     from darepro.analysis.ablation import jobs
 
-    tracked = subprocess.run(
-        ["git", "ls-files", "results"], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout.split()
-    assert "results/ABLATION.md" in tracked
-    for name in tracked:
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(ROOT / name, tmp_path / name)
-    proc = _run(["ablation", "-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    proc = _run(["ablation", "-n", "--cores", "2", "--quiet", "rules"], fresh_clone)
     assert proc.returncode == 0, proc.stderr
 
     def counts(out):
@@ -108,5 +93,5 @@ def test_ablation_is_its_own_target(tmp_path):
     assert abl.get("ablation_episodes") == len(jobs(["office"])) == 59
     assert abl.get("ablation_tables") == 1
     assert abl.get("ablation") == 1
-    full = _run(["-n", "--cores", "2", "--quiet", "rules"], tmp_path)
+    full = _run(["-n", "--cores", "2", "--quiet", "rules"], fresh_clone)
     assert "ablation_episodes" not in counts(full.stdout + full.stderr)
