@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import shutil
@@ -259,9 +260,7 @@ def test_the_gap_table_splits_public_minus_paper_by_switch():
 
 def test_the_protocols_page_quotes_the_committed_ablation():
     """docs/protocols.md's table of the two ends is results/tables/ablation.csv's rows."""
-    import csv
-
-    root = Path(__file__).resolve().parents[1]
+    root = PUBLIC.parents[1]
     with open(root / "results" / "tables" / "ablation.csv", newline="") as fh:
         rec = {(r["row"], r["planner"]): r for r in csv.DictReader(fh) if r["env"] == "office"}
     want = []

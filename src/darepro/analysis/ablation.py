@@ -303,12 +303,10 @@ def _read_runs(
 
 def _same_starts(a: pd.Series, b: pd.Series) -> bool:
     """Whether two runs start from the same places (metres, to 1e-9 m), start by start."""
-    if len(a) != len(b):
-        return False
-    for p, q in zip(a, b, strict=True):
-        if len(p) != len(q) or len(p) == 0 or not np.allclose(p, q, rtol=0.0, atol=1e-9):
-            return False
-    return True
+    return len(a) == len(b) and all(
+        len(p) == len(q) and np.allclose(p, q, rtol=0.0, atol=1e-9)
+        for p, q in zip(a, b, strict=True)
+    )
 
 
 def _unpaired_ci(a: np.ndarray, b: np.ndarray, samples: int, seed: int) -> tuple[float, float]:
