@@ -56,6 +56,9 @@ markdown_extensions:
 
 plugins:
   - search
+  # the top-level API (api/index.md) is also on its module's page: link to the nearer one
+  - autorefs:
+      resolve_closest: true
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -70,6 +73,9 @@ plugins:
             filters: ["!^_"]
             show_if_no_docstring: false
             heading_level: 2
+            # Sphinx roles and literal blocks of the docstrings as Markdown (docs/hooks.py)
+            extensions:
+              - docs/hooks.py:SphinxRoles
 
 validation:
   nav:
