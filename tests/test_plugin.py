@@ -160,6 +160,81 @@ def test_the_readme_example_planner_runs_as_written(tmp_path):
     assert api.stdout.split() == ["150", "True"]
 
 
+def test_a_planner_file_is_named_by_its_path_from_any_directory(tmp_path):
+    # The page's planner file, in a folder of its own; darepro is run from another folder,
+    # without PYTHONPATH, naming the file by a relative and by an absolute path, by its
+    # function and by the name it registers.
+    (tmp_path / "lab" / "planners").mkdir(parents=True)
+    planner = tmp_path / "lab" / "planners" / "my_planner.py"
+    planner.write_text(readme_example("Add a planner", "python"))
+    work = tmp_path / "lab" / "work"
+    work.mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    cli = [sys.executable, "-m", "darepro.cli"]
+    for ref in ("../planners/my_planner.py:straight_line_frontier", f"{planner}:straight"):
+        ok = subprocess.run(
+            [*cli, "check-planner", ref], env=env, capture_output=True, text=True, cwd=work
+        )
+        assert ok.returncode == 0, ok.stderr
+        assert ok.stdout.startswith(f"planner {ref!r}: contract kept")
+    ref = "../planners/my_planner.py:straight"
+    run = subprocess.run(
+        [*cli, "episode", "--map", str(ROOT / "maps/maze.csv"), "--planner", ref]
+        + ["--max-steps", "150", "--out", "ep", "--quiet"],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
+    assert run.returncode == 0, run.stderr
+    assert f'"name": "{ref}"' in (work / "ep" / "result.json").read_text()
+    # a misspelt name is one line naming the file and what it has
+    bad = subprocess.run(
+        [*cli, "check-planner", "../planners/my_planner.py:straigt"],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=work,
+    )
+    assert bad.returncode == 2 and len(bad.stderr.splitlines()) == 1
+    assert "has no function straigt and registers no planner 'straigt'" in bad.stderr
+    assert "did you mean 'straight'?" in bad.stderr
+    missing = subprocess.run(
+        [*cli, "check-planner", "nowhere/p.py:f"], env=env, capture_output=True, text=True
+    )
+    assert missing.returncode == 2 and "no file nowhere/p.py (relative to" in missing.stderr
+
+
+def test_a_name_registered_in_a_planner_file_is_known_once_the_file_is_named(tmp_path, monkeypatch):
+    from darepro.sim import planners
+    from darepro.sim.planners import get_planner, planner_names
+
+    # this process's registry, module path and modules are left as they were
+    monkeypatch.setattr(planners, "_REGISTRY", dict(planners._REGISTRY))
+    monkeypatch.setattr(sys, "path", list(sys.path))
+    for module in ("far_lab_planner", "helpers_for_far"):
+        monkeypatch.delitem(sys.modules, module, raising=False)
+    (tmp_path / "helpers_for_far.py").write_text("STEP = -1\n")
+    (tmp_path / "far_lab_planner.py").write_text(
+        "from darepro.sim.planners import register_planner\n"
+        "from helpers_for_far import STEP  # a module beside the file\n\n\n"
+        '@register_planner("far-lab", uses_predictions=False)\n'
+        "def farthest(ctx):\n"
+        '    """The reachable frontier with the longest path."""\n'
+        "    res = ctx.search_from_robot()\n"
+        "    if len(res.targets_found) == 0:\n"
+        "        return None\n"
+        "    goal = int(res.targets_found[STEP])\n"
+        "    return ctx.decision_to(res, goal, score=float(res.length(goal)))\n"
+    )
+    assert "far-lab" not in planner_names(entry_points=False)
+    ref = f"{tmp_path}/far_lab_planner.py:far-lab"
+    spec = get_planner(ref)
+    assert spec.name == ref and spec.fn.__name__ == "farthest"
+    assert get_planner("far-lab").fn is spec.fn  # the registered name, now that it is loaded
+    assert get_planner(f"{tmp_path}/far_lab_planner.py:farthest").fn is spec.fn
+
+
 @pytest.mark.pipeline
 def test_the_entry_point_planner_in_a_workflow_table_and_fig4(tmp_path):
     env = install(tmp_path / "site")

@@ -15,7 +15,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "decision: the goal is a reachable frontier, the path is 8-connected through known "
         "free cells, the same state gives the same decision, and the map gets explored.",
     )
-    p.add_argument("planner", help="planner name, entry point or package.module:function reference")
+    p.add_argument(
+        "planner",
+        help="planner name, entry point, package.module:function, or path/to/file.py:NAME "
+        "(a function of the file or a name it registers; no PYTHONPATH needed)",
+    )
     p.set_defaults(func=run)
 
 

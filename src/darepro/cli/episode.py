@@ -53,7 +53,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="map: wall-segment CSV (x0,y0,x1,y1 per line), map_server .yaml, or .pgm/.png",
     )
     p.add_argument(
-        "--planner", help="planner name (see 'darepro planners'); default: the config's, else nf"
+        "--planner",
+        help="planner name (see 'darepro planners'), package.module:function, or "
+        "path/to/file.py:NAME (a function of the file or a name it registers); default: the "
+        "config's, else nf",
     )
     where = p.add_mutually_exclusive_group()
     where.add_argument(

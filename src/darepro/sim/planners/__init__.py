@@ -24,7 +24,9 @@ Where planners come from (:func:`get_planner`):
   name is the planner's name; loading it imports the module, which registers the planner);
 * a reference ``package.module:function`` anywhere a name is accepted (CLI ``--planner``,
   workflow configs): the module is imported and the function is the planner. Its registry
-  name is the reference itself, so another process can find it again.
+  name is the reference itself, so another process can find it again;
+* a reference ``path/to/file.py:NAME`` likewise, without ``PYTHONPATH``: the file is
+  imported, ``NAME`` is its function or a name it registers (:func:`_load_file_reference`).
 
 Configs keep a planner's parameters as plain data (:class:`~darepro.config.PlannerConfig`);
 :func:`resolve_planner_config` checks them against the planner's dataclass and fills in
@@ -45,7 +47,7 @@ from importlib import metadata
 from typing import TYPE_CHECKING, Any
 
 from darepro.config import EpisodeConfig, PlannerConfig, from_mapping, to_mapping
-from darepro.errors import ConfigError, UnknownNameError, clip, short_repr
+from darepro.errors import ConfigError, UnknownNameError, clip, did_you_mean, short_repr
 from darepro.sim.planners._listing import PlannerInfo
 
 if TYPE_CHECKING:
@@ -401,6 +403,8 @@ def get_planner(name: str) -> PlannerSpec:
     _load_builtin()
     if name in _REGISTRY:
         return _REGISTRY[name]
+    if re.fullmatch(r".+\.py:[A-Za-z_][A-Za-z0-9_-]*", name):
+        return _load_file_reference(name)
     if _REF.fullmatch(name):
         return _load_reference(name)
     if _NAME.fullmatch(name) and _load_entry_point(name):
@@ -445,6 +449,73 @@ def _load_reference(ref: str) -> PlannerSpec:
         spec = PlannerSpec(ref, fn, None, doc.splitlines()[0] if doc else "", label=attr)
     else:
         spec = dataclasses.replace(spec, name=ref)
+    _REGISTRY[ref] = spec
+    return spec
+
+
+def _load_file_reference(ref: str) -> PlannerSpec:
+    """Load ``path/to/file.py:NAME``: a planner file of the user's, from any directory.
+
+    The file is imported under its stem with its folder on ``sys.path`` (as ``python
+    path/to/file.py`` would import it, so it may import modules beside it), without
+    ``PYTHONPATH``; a relative path is relative to the working directory. ``NAME`` is a
+    function of the file, or a planner name the file registers (``register_planner``), which
+    is then known by that name as well. The registry name is the reference as given, so that
+    another process (a workflow job, from the same directory) finds the planner again.
+    """
+    import sys
+    from pathlib import Path
+
+    file, name = ref.rsplit(":", 1)
+    path = Path(file).expanduser().resolve()
+    if not path.is_file():
+        raise ConfigError(
+            f"planner {ref!r}: no file {file} (relative to {Path.cwd()}); expected "
+            "path/to/file.py:function, the path of a Python file"
+        )
+    stem = path.stem
+    if not stem.isidentifier():
+        raise ConfigError(
+            f"planner {ref!r}: {path.name} cannot be imported as a module; expected a file "
+            "name of letters, digits and '_' (not starting with a digit), ending in .py"
+        )
+    if str(path.parent) not in sys.path:
+        sys.path.insert(0, str(path.parent))
+    loaded = sys.modules.get(stem)
+    origin = getattr(loaded, "__file__", None)
+    if loaded is not None and (origin is None or Path(origin).resolve() != path):
+        raise ConfigError(
+            f"planner {ref!r}: a module named {stem} is already imported (from "
+            f"{origin or 'built-in'}); expected a file named unlike any module (rename it)"
+        )
+    try:
+        module = importlib.import_module(stem)
+    except SystemExit as exc:
+        raise ConfigError(
+            f"planner {ref!r}: importing {path.name} exited the interpreter "
+            f"(sys.exit({short_repr(exc.code)})); expected a file that defines {name}"
+        ) from None
+    except (KeyboardInterrupt, GeneratorExit):
+        raise
+    except BaseException as exc:  # the file itself fails: the user's input
+        from darepro.sim.planners._guard import raised_message
+
+        raise ConfigError(raised_message(ref, exc, f"while {file} was imported", (path,))) from exc
+    mine = {n: s for n, s in _REGISTRY.items() if getattr(s.fn, "__module__", None) == stem}
+    if callable(getattr(module, name, None)):
+        spec = _load_reference(f"{stem}:{name}")  # the function (the module is imported)
+    elif name in mine:
+        spec = mine[name]
+    else:
+        names = sorted(
+            {k for k, v in vars(module).items() if inspect.isfunction(v) and v.__module__ == stem}
+            | set(mine)
+        )
+        raise ConfigError(
+            f"planner {ref!r}: {file} has no function {name} and registers no planner {name!r}"
+            f"{did_you_mean(name, names)}; expected one of: {', '.join(names) or '(none)'}"
+        )
+    spec = dataclasses.replace(spec, name=ref)
     _REGISTRY[ref] = spec
     return spec
 
