@@ -250,3 +250,37 @@ def test_user_experiment_paths_are_quoted_in_the_shell_lines(tmp_path):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert (tmp_path / target).read_text().count("\n") > 100
     assert not list(tmp_path.rglob("INJECTED*"))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        ("  starts: 2\n", "  startz: 2\n", "user_experiment: unknown key 'startz' (did you mean "
+         "'starts'?)"),
+        ("stats:", "episodes_per_jobb: 5\nstats:", "config: unknown key 'episodes_per_jobb' "
+         "(did you mean 'episodes_per_job'?)"),
+        ("    da: {name: da}\n", "    da: {name: da, parms: {k: 1}}\n",
+         "user_experiment.planners.da: unknown key 'parms' (did you mean 'params'?)"),
+        ("  starts: 2\n", "  starts: 0\n", "user_experiment.starts: 0 is less than the minimum"),
+    ],
+)  # fmt: skip
+def test_a_misspelt_key_is_one_line_naming_its_file_line_and_nearest_key(tmp_path, old, new, words):
+    text = USER.replace(PLAN_LINE, "").replace(old, new, 1)
+    line = 1 + text.splitlines().index(new.splitlines()[0])
+    proc = _dry_run(tmp_path, text, "user_all")
+    out = (proc.stdout + proc.stderr).splitlines()
+    assert proc.returncode != 0
+    assert len(out) <= 3, out  # Snakemake's "Config file ... is extended ..." and ours
+    error = f"darepro: error: {tmp_path / 'my.yaml'}:{line}: {words}"
+    assert [o for o in out if o.startswith(error)], out
+    assert not (tmp_path / "results").exists() and not (tmp_path / ".snakemake" / "log").exists()
+
+
+def test_a_key_given_with_snakemake_config_is_named_so():
+    with pytest.raises(ConfigError, match=r"^--config: config\.record: unknown key 'grid_evry' "):
+        check_workflow_config(
+            {**merged(""), "record": {"enabled": True, "grid_evry": 3}},
+            [ROOT / "workflow" / "config.yaml"],
+            SCHEMA,
+            USER_SCHEMA,
+        )

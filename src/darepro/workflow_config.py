@@ -13,6 +13,10 @@ expected:
 * where the schema says ``integer`` a float is refused (JSON Schema takes ``2.0`` as an
   integer, ``range(2.0)`` then fails); NaN anywhere, and infinity where the schema says
   ``number``, are refused;
+* the config is validated against its JSON Schema here, so that any mistake is one line
+  (:func:`check_schema`): a misspelt or unknown key names the key, the file and line it is
+  on and the nearest valid key; any other schema error names the value's key and file.
+  Snakemake's ``validate`` would print the whole schema (about 100 lines);
 * a ``user_experiment``'s maps must exist, their import options be valid, its planners be
   registered with valid parameters, and its ``settings`` be episode settings with valid
   values: each (planner, settings) pair is built as ``darepro episode`` will build it.
@@ -26,7 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from darepro.config import load_yaml
-from darepro.errors import ConfigError, DareproError, short_repr
+from darepro.errors import ConfigError, DareproError, clip, short_repr
 
 MAX_CONFIG_NODES = 100_000
 """Most values (mappings, lists and scalars, counted as expanded) a workflow config may hold;
@@ -56,13 +60,22 @@ def check_workflow_config(
         Naming the file and lines, or the key, the bad value and what was expected.
 
     """
+    files = list(files)
     for f in files:
         check_config_file(f)
     check_size(config)
-    check_numbers(config, load_yaml(schema), "config")
+    main = load_yaml(schema)
     section = config.get("user_experiment")
-    if isinstance(section, Mapping) and user_schema is not None:
-        check_numbers(section, load_yaml(user_schema), "user_experiment")
+    user = load_yaml(user_schema) if user_schema is not None else None
+    check_keys(config, main, "config", files)
+    if isinstance(section, Mapping) and user is not None:
+        check_keys(section, user, "user_experiment", files, ("user_experiment",))
+    check_numbers(config, main, "config", files)
+    if isinstance(section, Mapping) and user is not None:
+        check_numbers(section, user, "user_experiment", files, ("user_experiment",))
+    check_schema(config, main, "config", files)
+    if isinstance(section, Mapping) and user is not None:
+        check_schema(section, user, "user_experiment", files, ("user_experiment",))
 
 
 def check_config_file(path: str | Path) -> None:
@@ -136,26 +149,48 @@ def _resolve(schema: Mapping[str, Any], root: Mapping[str, Any]) -> Mapping[str,
     return schema
 
 
-def check_numbers(value: Any, schema: Mapping[str, Any], where: str) -> None:
+def check_numbers(
+    value: Any,
+    schema: Mapping[str, Any],
+    where: str,
+    files: Iterable[str | Path] = (),
+    prefix: tuple[str | int, ...] = (),
+) -> None:
     """Refuse floats where ``schema`` says integer, NaN anywhere, infinity for a number.
+
+    With ``files`` the error names the file and line of the value (:func:`locate`).
 
     >>> check_numbers({"seed": 2.0}, {"properties": {"seed": {"type": "integer"}}}, "config")
     Traceback (most recent call last):
     ...
     darepro.errors.ConfigError: config.seed: 2.0; expected an integer
     """
-    _walk(value, schema, schema, where)
+    try:
+        _walk(value, schema, schema, where, prefix)
+    except _BadNumber as bad:
+        raise ConfigError(f"{locate(files, bad.keys)}{bad.message}") from None
 
 
-def _walk(value: Any, schema: Mapping[str, Any], root: Mapping[str, Any], where: str) -> None:
+class _BadNumber(Exception):
+    def __init__(self, message: str, keys: tuple[str | int, ...]) -> None:
+        self.message, self.keys = message, keys
+
+
+def _walk(
+    value: Any,
+    schema: Mapping[str, Any],
+    root: Mapping[str, Any],
+    where: str,
+    keys: tuple[str | int, ...],
+) -> None:
     schema = _resolve(schema, root)
     if isinstance(value, float) and math.isnan(value):
-        raise ConfigError(f"{where}: NaN; expected a number")
+        raise _BadNumber(f"{where}: NaN; expected a number", keys)
     kind = schema.get("type")
     if kind == "integer" and isinstance(value, float | bool):
-        raise ConfigError(f"{where}: {short_repr(value)}; expected an integer")
+        raise _BadNumber(f"{where}: {short_repr(value)}; expected an integer", keys)
     if kind == "number" and isinstance(value, float) and math.isinf(value):
-        raise ConfigError(f"{where}: {short_repr(value)}; expected a finite number")
+        raise _BadNumber(f"{where}: {short_repr(value)}; expected a finite number", keys)
     if isinstance(value, Mapping):
         props = schema.get("properties", {})
         extra = schema.get("additionalProperties")
@@ -163,11 +198,148 @@ def _walk(value: Any, schema: Mapping[str, Any], root: Mapping[str, Any], where:
             sub = props.get(k) if isinstance(props, Mapping) else None
             if sub is None and isinstance(extra, Mapping):
                 sub = extra
-            _walk(v, sub or {}, root, f"{where}.{k}")
+            _walk(v, sub or {}, root, f"{where}.{k}", (*keys, k))
     elif isinstance(value, list):
         items = schema.get("items")
         for i, v in enumerate(value):
-            _walk(v, items if isinstance(items, Mapping) else {}, root, f"{where}[{i}]")
+            sub = items if isinstance(items, Mapping) else {}
+            _walk(v, sub, root, f"{where}[{i}]", (*keys, i))
+
+
+def locate(files: Iterable[str | Path], keys: tuple[str | int, ...], key: bool = False) -> str:
+    """Return ``"FILE:LINE: "`` of the value at ``keys`` in the last file that sets it.
+
+    Later config files override earlier ones, so the last file holding the keys gave the
+    value; with ``key`` the line of the key itself. A value in none of ``files`` came from
+    Snakemake's ``--config`` (``"--config: "``); without files, ``""``.
+    """
+    files = list(files)
+    for f in reversed(files):
+        node = _compose(f)
+        for i, k in enumerate(keys):
+            node = _child(node, k, key and i == len(keys) - 1)
+            if node is None:
+                break
+        if node is not None:
+            return f"{f}:{node.start_mark.line + 1}: "
+    return "--config: " if files else ""
+
+
+def _compose(path: str | Path) -> Any:
+    import yaml
+
+    try:
+        return yaml.compose(Path(path).read_text(encoding="utf-8"), Loader=yaml.SafeLoader)
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+
+
+def _child(node: Any, k: str | int, key: bool) -> Any:
+    import yaml
+
+    if isinstance(node, yaml.MappingNode):
+        for knode, vnode in node.value:
+            if knode.value == str(k):
+                return knode if key else vnode
+    elif isinstance(node, yaml.SequenceNode) and isinstance(k, int) and k < len(node.value):
+        return node.value[k]
+    return None
+
+
+def nearest(name: str, valid: Iterable[str]) -> str:
+    """Return the valid name most like ``name`` (by difflib's ratio; the first of equals).
+
+    >>> nearest("startz", ["name", "starts", "seed"])
+    'starts'
+    """
+    import difflib
+
+    return max(valid, key=lambda v: difflib.SequenceMatcher(None, name, v).ratio())
+
+
+def check_keys(
+    value: Any,
+    schema: Mapping[str, Any],
+    where: str,
+    files: Iterable[str | Path] = (),
+    prefix: tuple[str | int, ...] = (),
+) -> None:
+    """Refuse a key that the schema does not allow, in one line naming its file and line.
+
+    Wherever the schema lists a mapping's ``properties`` and allows no others.
+
+    >>> check_keys({"startz": 3}, {"properties": {"starts": {}}, "additionalProperties": False},
+    ...            "config")
+    Traceback (most recent call last):
+    ...
+    darepro.errors.ConfigError: config: unknown key 'startz' (did you mean 'starts'?); expected one of: starts
+    """  # noqa: E501
+    _keys(value, schema, schema, where, list(files), prefix)
+
+
+def _keys(
+    value: Any,
+    schema: Mapping[str, Any],
+    root: Mapping[str, Any],
+    where: str,
+    files: list[str | Path],
+    keys: tuple[str | int, ...],
+) -> None:
+    schema = _resolve(schema, root)
+    if isinstance(value, Mapping):
+        props = schema.get("properties")
+        props = props if isinstance(props, Mapping) else {}
+        extra = schema.get("additionalProperties")
+        for k, v in value.items():
+            if k not in props and extra is False and props:
+                valid = list(props)
+                raise ConfigError(
+                    f"{locate(files, (*keys, k), key=True)}{where}: unknown key "
+                    f"{short_repr(k)} (did you mean {nearest(str(k), valid)!r}?); expected one "
+                    f"of: {', '.join(valid)}"
+                )
+            sub = props.get(k)
+            if sub is None and isinstance(extra, Mapping):
+                sub = extra
+            _keys(v, sub or {}, root, f"{where}.{k}", files, (*keys, k))
+    elif isinstance(value, list):
+        items = schema.get("items")
+        for i, v in enumerate(value):
+            sub = items if isinstance(items, Mapping) else {}
+            if "anyOf" in sub and isinstance(v, Mapping):  # a {name, params} planner entry
+                sub = next((a for a in sub["anyOf"] if a.get("type") == "object"), {})
+            _keys(v, sub, root, f"{where}[{i}]", files, (*keys, i))
+
+
+def check_schema(
+    value: Any,
+    schema: Mapping[str, Any],
+    where: str,
+    files: Iterable[str | Path] = (),
+    prefix: tuple[str | int, ...] = (),
+) -> None:
+    """Validate ``value`` against its JSON Schema; the first error is one line.
+
+    The line names the key and the file and line of the value, and says what was wrong
+    in JSON Schema's words (``-1 is less than the minimum of 1``).
+
+    >>> check_schema({"starts": 0}, {"properties": {"starts": {"minimum": 1}}}, "config")
+    Traceback (most recent call last):
+    ...
+    darepro.errors.ConfigError: config.starts: 0 is less than the minimum of 1
+    """
+    import jsonschema
+    from jsonschema.exceptions import best_match
+
+    cls = jsonschema.validators.validator_for(schema, default=jsonschema.Draft202012Validator)
+    error = best_match(cls(schema).iter_errors(value))
+    if error is None:
+        return
+    path = tuple(error.absolute_path)
+    name = where + "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path)
+    if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
+        check_keys(error.instance, error.schema, name, files, (*prefix, *path))
+    raise ConfigError(f"{locate(files, (*prefix, *path))}{name}: {clip(error.message, 200)}")
 
 
 def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".") -> None:

@@ -16,9 +16,18 @@ from darepro.sim.planners import planner_names
 ROOT = Path(workflow.basedir)
 
 # Before validate: a repeated key (two planner labels), an alias bomb, 2.0 for an integer,
-# NaN or infinity would otherwise pass or hang it (darepro.workflow_config).
+# NaN or infinity would otherwise pass or hang it, and a misspelt key would print the whole
+# schema (darepro.workflow_config). A mistake stops the workflow with one line, before any
+# job starts.
 from darepro.errors import DareproError
 from darepro.workflow_config import check_workflow_config
+
+
+def config_error(message):
+    """Stop the workflow with one error line (no traceback, no schema dump)."""
+    print(f"darepro: error: {message}", file=sys.stderr, flush=True)
+    sys.exit(1)
+
 
 try:
     check_workflow_config(
@@ -28,9 +37,9 @@ try:
         ROOT / "workflow" / "schemas" / "user.schema.yaml",
     )
 except DareproError as _exc:
-    raise ValueError(str(_exc)) from None
+    config_error(_exc)
 
-validate(config, "../schemas/config.schema.yaml")
+validate(config, "../schemas/config.schema.yaml")  # fills in the schema's defaults
 RESULTS = config["results"]
 # relative to the working directory, like map_file(): no absolute path in the HTML report
 DAREPRO = f"{shlex.quote(os.path.relpath(sys.executable))} -m darepro.cli"

@@ -19,9 +19,9 @@ if "user_experiment" in config:
     try:  # maps that exist, planners, parameters and settings as the jobs will use them
         check_user_experiment(UX)
     except DareproError as _exc:
-        raise ValueError(str(_exc)) from None
+        config_error(_exc)
     if UX.get("baseline", next(iter(UX["planners"]))) not in UX["planners"]:
-        raise ValueError(
+        config_error(
             f"user_experiment.baseline: {UX['baseline']!r} is not one of the planner labels "
             f"{', '.join(UX['planners'])}"
         )
