@@ -129,7 +129,10 @@ def test_ablation_table_on_synthetic_runs(tmp_path):
     assert paper["ratio_nf"] == pytest.approx(0.8, abs=0.01)
     assert paper["peak_ratio_nf_da"] == pytest.approx(2.0, rel=0.05)
     md = table_markdown(t)
-    assert md.count("\n") == 2 + len(rows()) and "PASS" in md
+    table, _, note = md.partition("\n\n")
+    assert table.count("\n") == 2 + len(rows()) - 1 and "PASS" in table
+    # three starts: every interval is marked, and the note under the table says why
+    assert "] ‡" in table and note.startswith("‡ interval from fewer than 5 start locations")
     ablation_figure(t, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.pdf").exists()
     sec = report_section(t, "fig.png")

@@ -228,3 +228,29 @@ def test_make_table_with_no_matching_episodes_exits_2(tmp_path, capsys):
     assert main([*args, "--out-prefix", str(tmp_path / "t" / "table1")]) == 2
     assert "no episode matches table1" in capsys.readouterr().err
     assert not (tmp_path / "t").exists()
+
+
+@pytest.mark.parametrize("starts", [3, 5])
+def test_intervals_from_fewer_than_five_starts_are_marked_in_every_table(tmp_path, starts):
+    from darepro.analysis.table_text import comparisons_latex, comparisons_markdown
+
+    config = {**copy.deepcopy(CONFIG), "starts": starts}
+    frame = frame_of(synthetic_docs(config), tmp_path)
+    cfg = analysis_config(config, "test.yaml")
+    t1 = table1(frame, cfg, load_paper_values())
+    c = comparisons(frame, cfg)
+    texts = {
+        "table1": table1_markdown(t1, cfg),
+        "table2": table2_markdown(table2(frame, cfg, load_paper_values()), cfg),
+        "comparisons": comparisons_markdown(c, cfg),
+    }
+    latex = comparisons_latex(c, cfg)
+    note = "‡ interval from fewer than 5 start locations (n = 3)"
+    for name, text in texts.items():
+        rows = [line for line in text.splitlines() if line.startswith("| ") and "] " in line]
+        if starts < 5:
+            assert rows and all("] ‡" in line for line in rows), name
+            assert note in text, name
+        else:
+            assert "‡" not in text, name
+    assert (r"\textsuperscript{\ddag}" in latex) == (starts < 5)

@@ -40,7 +40,12 @@ def test_table_pairs_by_start_and_uses_the_baseline() -> None:
     assert t.loc["da", "delta_mean_m"] == pytest.approx(-7.5)
     assert (t.loc["da", "delta_ci_low_m"], t.loc["da", "wilcoxon_p"]) == (c.ci_low, c.p)
     assert "1 unfinished excluded" in t.loc["da", "note"]
-    assert "ratio to nf" in user_table_markdown(t.reset_index(), exp)
+    md = user_table_markdown(t.reset_index(), exp)
+    assert "ratio to nf" in md
+    # an interval from two paired starts is marked, and the note says what it is
+    (da_row,) = [line for line in md.splitlines() if line.startswith("| m | da |")]
+    assert f"[{c.ci_low:.1f}, {c.ci_high:.1f}] ‡" in da_row
+    assert "‡ interval from fewer than 5 start locations (n = 2)" in md
 
 
 def _user_config(tmp_path: Path, **changes: object) -> Path:
@@ -56,7 +61,9 @@ def test_a_bad_user_experiment_is_rejected_when_the_workflow_loads(tmp_path: Pat
     (tmp_path / "user-maps" / "maze.yaml").touch()  # the map must exist when it loads
     p = _user_config(tmp_path, planers={"nf": {"name": "nf"}})
     proc = _run(["-n", "user_all", "--configfile", str(p)], tmp_path)
-    assert proc.returncode != 0 and "'planers' was unexpected" in proc.stdout + proc.stderr
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert "user_experiment: unknown key 'planers' (did you mean 'planners'?)" in out
     p = _user_config(tmp_path, planners={"x": {"name": "nearest"}})
     proc = _run(["-n", "user_all", "--configfile", str(p)], tmp_path)
     out = proc.stdout + proc.stderr

@@ -37,7 +37,8 @@ import numpy as np
 import pandas as pd
 
 from darepro.analysis.curves import distance_grid, peak_mean_frontier, read_curve
-from darepro.analysis.stats import compare, mean_std, paired_differences
+from darepro.analysis.stats import MIN_INTERVAL_STARTS, compare, mean_std, paired_differences
+from darepro.analysis.table_text import FEW_STARTS, few_starts_note
 from darepro.errors import DareproError
 from darepro.experiments import DA, IG, NF, PAPER_METHODS
 from darepro.sim.planners import get_planner
@@ -420,7 +421,9 @@ def table_markdown(table: pd.DataFrame) -> str:
             f"| {_delta(by[NF])} | {_delta(by[DA])} | {_delta(by[IG])} "
             f"| {_claims(first['claims'])} | {_fmt(first['peak_ratio_nf_da'], 2)} |\n"
         )
-    return "".join(out)
+    shown = table[table["departs_from"].astype(bool) & (table["n"] >= 2)]
+    few = few_starts_note(list(zip(shown["n"], shown["ci_low_m"], strict=True)))
+    return "".join(out) + (f"\n{few}\n" if few else "")
 
 
 def gap_markdown(table: pd.DataFrame) -> str:
@@ -490,7 +493,8 @@ def _delta(r: pd.Series) -> str:
     star = "" if r["paired"] else " (unpaired)"
     if r["n"] < 2:  # one start: a difference, no interval
         return f"{_fmt(r['delta_m'])}{star}"
-    return f"{_fmt(r['delta_m'])} [{_fmt(r['ci_low_m'])}, {_fmt(r['ci_high_m'])}]{star}"
+    few = f" {FEW_STARTS}" if r["n"] < MIN_INTERVAL_STARTS else ""
+    return f"{_fmt(r['delta_m'])} [{_fmt(r['ci_low_m'])}, {_fmt(r['ci_high_m'])}]{few}{star}"
 
 
 def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
@@ -539,7 +543,7 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
     n = int(table["n"].max()) if len(table) else 0
     fig.suptitle(
         f"Protocol ablation ({env}, {n} start{'s' if n != 1 else ''} a run): effect of each "
-        f"switch on d_T{', 95% intervals' if n > 1 else ''}"
+        f"switch on d_T{_interval_words(n)}"
     )
     fig.tight_layout()
     out = Path(out)
@@ -547,6 +551,15 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
     fig.savefig(out, dpi=150)
     fig.savefig(out.with_suffix(".pdf"))
     plt.close(fig)
+
+
+def _interval_words(n: int) -> str:
+    """Return what the figure's error bars are, for its title (none from one start)."""
+    if n < 2:
+        return ""
+    if n < MIN_INTERVAL_STARTS:
+        return f", bootstrap intervals from fewer than {MIN_INTERVAL_STARTS} starts (not 95%)"
+    return ", 95% intervals"
 
 
 def report_section(table: pd.DataFrame, figure: str) -> str:

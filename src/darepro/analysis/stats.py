@@ -14,7 +14,11 @@ Beyond the paper, every paired comparison also gets
 * the two-sided p-value of the Wilcoxon signed-rank test (:func:`scipy.stats.wilcoxon`,
   zero differences dropped, ``zero_method="wilcox"``).
 
-Either is NaN, with a note saying why, when it is undefined.
+Either is NaN, with a note saying why, when it is undefined. An interval from fewer than
+:data:`MIN_INTERVAL_STARTS` start locations is printed with a mark and a note
+(:func:`darepro.analysis.table_text.interval`): with so few starts the bootstrap has few
+distinct resamples (3 from 2 starts, 10 from 3) and its interval is the spread of the
+differences, not a 95% interval.
 """
 
 from __future__ import annotations
@@ -26,6 +30,9 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 from scipy import stats
+
+MIN_INTERVAL_STARTS = 5
+"""Fewest paired start locations whose bootstrap interval is printed without a caveat."""
 
 
 def mean_std(values: ArrayLike) -> tuple[float, float]:

@@ -17,6 +17,7 @@ from typing import Any
 import pandas as pd
 
 from darepro.analysis.experiments import NF, AnalysisConfig
+from darepro.analysis.stats import MIN_INTERVAL_STARTS
 from darepro.sim.planners import get_planner
 
 DASH = "—"
@@ -70,9 +71,45 @@ def p_value(p: Any) -> str:
     return DASH if not math.isfinite(float(p)) else f"{float(p):.3g}"
 
 
-def interval(low: Any, high: Any) -> str:
-    """``[low, high]`` with one decimal, or an em dash."""
-    return DASH if not math.isfinite(float(low)) else f"[{num(low)}, {num(high)}]"
+FEW_STARTS = "‡"
+"""Mark of an interval from fewer than :data:`~darepro.analysis.stats.MIN_INTERVAL_STARTS`
+start locations (:func:`few_starts_note` says what it means)."""
+
+
+def interval(low: Any, high: Any, n: Any = None) -> str:
+    """``[low, high]`` with one decimal, or an em dash; marked ``‡`` from fewer than 5 starts.
+
+    ``n`` is the number of paired start locations the interval is from.
+
+    >>> interval(-3.04, 1.0), interval(-3.04, 1.0, n=3), interval(float("nan"), 1.0, n=3)
+    ('[-3.0, 1.0]', '[-3.0, 1.0] ‡', '—')
+    """
+    if not math.isfinite(float(low)):
+        return DASH
+    text = f"[{num(low)}, {num(high)}]"
+    return f"{text} {FEW_STARTS}" if _few(n) else text
+
+
+def _few(n: Any) -> bool:
+    return n is not None and math.isfinite(float(n)) and 0 < int(n) < MIN_INTERVAL_STARTS
+
+
+def few_starts_note(pairs: Sequence[tuple[Any, Any]]) -> str | None:
+    """Return the footnote of :data:`FEW_STARTS`, or None when no interval in ``pairs`` needs it.
+
+    ``pairs`` holds ``(n, low)`` for every interval printed.
+
+    >>> few_starts_note([(10, -3.0), (2, -1.0), (3, float("nan"))])  # doctest: +ELLIPSIS
+    '‡ interval from fewer than 5 start locations (n = 2): ... not a 95% interval.'
+    """
+    small = sorted({int(n) for n, low in pairs if _few(n) and math.isfinite(float(low))})
+    if not small:
+        return None
+    return (
+        f"{FEW_STARTS} interval from fewer than {MIN_INTERVAL_STARTS} start locations (n = "
+        f"{', '.join(map(str, small))}): the bootstrap has few distinct resamples of so few "
+        "starts, so the interval is the spread of their differences, not a 95% interval."
+    )
 
 
 def markdown(headers: Sequence[str], rows: Sequence[Sequence[str]], text: int = 1) -> str:
@@ -151,7 +188,7 @@ def table1_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
                     num(r["paper_ratio_nf"], 3),
                     mean_std(r["delta_nf_mean_m"], r["delta_nf_std_m"]),
                     mean_std(r["paper_delta_nf_mean_m"], r["paper_delta_nf_std_m"]),
-                    interval(r["delta_ci_low_m"], r["delta_ci_high_m"]),
+                    interval(r["delta_ci_low_m"], r["delta_ci_high_m"], r["n_paired"]),
                     p_value(r["wilcoxon_p"]),
                     f"{r['n']}/{r['expected']}",
                 ]
@@ -166,7 +203,14 @@ def table1_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
     notes = _notes(t, ["label", "env"])
     if notes:
         parts += ["", "† " + "; ".join(notes)]
+    parts += _few_starts(t, "n_paired", "delta_ci_low_m")
     return "\n".join(parts) + "\n"
+
+
+def _few_starts(t: pd.DataFrame, n: str, low: str) -> list[str]:
+    """Return the few-starts footnote lines under a table, if any of its intervals needs one."""
+    note = few_starts_note(list(zip(t[n], t[low], strict=True))) if len(t) else None
+    return ["", note] if note else []
 
 
 def table1_latex(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
@@ -274,7 +318,7 @@ def table2_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
             num(r["ratio_clean_nf"], 3),
             num(r["paper_ratio_clean_nf"], 3),
             mean_std(r["delta_nf_mean_m"], r["delta_nf_std_m"]),
-            interval(r["delta_ci_low_m"], r["delta_ci_high_m"]),
+            interval(r["delta_ci_low_m"], r["delta_ci_high_m"], r["n_paired"]),
             p_value(r["wilcoxon_p"]),
             f"{r['n']}/{r['expected']}",
         ]
@@ -291,6 +335,7 @@ def table2_markdown(t: pd.DataFrame, cfg: AnalysisConfig) -> str:
     notes = _notes(t, ["label", "environment", "prediction"])
     if notes:
         parts += ["", "† " + "; ".join(notes)]
+    parts += _few_starts(t, "n_paired", "delta_ci_low_m")
     return "\n".join(parts) + "\n"
 
 
@@ -353,7 +398,7 @@ def comparisons_markdown(c: pd.DataFrame, cfg: AnalysisConfig) -> str:
             _reference(r),
             str(r["n"]),
             mean_std(r["mean_diff_m"], r["std_diff_m"]),
-            interval(r["ci_low_m"], r["ci_high_m"]),
+            interval(r["ci_low_m"], r["ci_high_m"], r["n"]),
             p_value(r["wilcoxon_p"]),
             str(r["note"]),
         ]
@@ -365,7 +410,8 @@ def comparisons_markdown(c: pd.DataFrame, cfg: AnalysisConfig) -> str:
         "**Paired comparisons.** Δ = method minus reference from the same start location "
         f"(finished episodes of both). {_stats_caption(cfg)}"
     )
-    return head + "\n\n" + markdown(headers, rows, text=5) + "\n"
+    tail = "\n".join(_few_starts(c, "n", "ci_low_m"))
+    return head + "\n\n" + markdown(headers, rows, text=5) + "\n" + (tail + "\n" if tail else "")
 
 
 def comparisons_latex(c: pd.DataFrame, cfg: AnalysisConfig) -> str:
@@ -392,11 +438,18 @@ def comparisons_latex(c: pd.DataFrame, cfg: AnalysisConfig) -> str:
             tex(_reference(r)),
             str(r["n"]),
             mean_std(r["mean_diff_m"], r["std_diff_m"]),
-            interval(r["ci_low_m"], r["ci_high_m"]),
+            interval(r["ci_low_m"], r["ci_high_m"], r["n"]).replace(
+                f" {FEW_STARTS}", r"\textsuperscript{\ddag}"
+            ),
             p_value(r["wilcoxon_p"]),
         ]
         lines.append(" & ".join(cells) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table*}"]
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    note = few_starts_note(list(zip(c["n"], c["ci_low_m"], strict=True))) if len(c) else None
+    if note:
+        text = tex(note.removeprefix(FEW_STARTS).strip())
+        lines.append(rf"\par\smallskip\footnotesize\ddag\ {text}")
+    lines.append(r"\end{table*}")
     return tex_dashes("\n".join(lines)) + "\n"
 
 

@@ -32,7 +32,14 @@ from matplotlib.figure import Figure
 from darepro.analysis.curves import band, distance_grid, read_curves, stack
 from darepro.analysis.episodes import episodes_frame, find_result_files
 from darepro.analysis.stats import compare, paired_differences, summarise
-from darepro.analysis.table_text import interval, markdown, mean_std, num, p_value
+from darepro.analysis.table_text import (
+    few_starts_note,
+    interval,
+    markdown,
+    mean_std,
+    num,
+    p_value,
+)
 from darepro.errors import ConfigError
 from darepro.world.mapfile import write_text_atomic
 
@@ -163,7 +170,7 @@ def user_table_markdown(t: pd.DataFrame, exp: UserExperiment) -> str:
                 mean_std(r.d_T_mean_m, r.d_T_std_m),
                 num(r.ratio_to_baseline, 3),
                 mean_std(r.delta_mean_m, r.delta_std_m),
-                interval(r.delta_ci_low_m, r.delta_ci_high_m),
+                interval(r.delta_ci_low_m, r.delta_ci_high_m, r.delta_n),
                 p_value(r.wilcoxon_p),
                 str(r.note),
             ]
@@ -174,6 +181,8 @@ def user_table_markdown(t: pd.DataFrame, exp: UserExperiment) -> str:
         f"95% interval ({exp.bootstrap_samples} resamples of the starts, seed "
         f"{exp.bootstrap_seed}) and a two-sided Wilcoxon signed-rank p-value."
     )
+    few = few_starts_note(list(zip(t["delta_n"], t["delta_ci_low_m"], strict=True)))
+    caption += f"\n\n{few}" if few else ""
     return markdown(headers, body, text=2) + "\n\n" + caption + "\n"
 
 
