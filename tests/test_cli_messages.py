@@ -12,6 +12,7 @@ from catalogue import CATALOGUE
 from darepro.cli import compile_notice, main
 from darepro.cli.planners import plain_text
 from darepro.cli.view import relay, viewer_line
+from darepro.config import EpisodeConfig
 from darepro.world.mapfile import write_segments
 
 
@@ -44,6 +45,27 @@ def test_the_compile_notice_is_printed_once_before_the_first_episode(
     monkeypatch.setattr(compile_notice, "first_compile", lambda: False)
     assert main(["episode", "--map", str(room_map), "--out", str(tmp_path / "b"), "--quiet"]) == 0
     assert compile_notice.NOTICE not in capsys.readouterr().err
+
+
+def test_the_progress_bar_starts_after_the_step_that_compiles(
+    room_map, tmp_path, capsys, monkeypatch
+):
+    """The kernels compile in the first step: the bar opens after it, so its time and rate
+    are the episode's own, and a line between the notice and the bar says how long it took."""
+    import time
+
+    from darepro.cli.episode import Progress
+    from darepro.world import load_world
+
+    world = load_world(room_map, EpisodeConfig())
+    first = Progress(world, disable=True, compiling=time.perf_counter())
+    assert first._bar is None  # nothing runs the bar's clock while the first step compiles
+    assert Progress(world, disable=True)._bar is not None  # later episodes: at once
+    monkeypatch.setattr(compile_notice, "first_compile", lambda: True)
+    assert main(["episode", "--map", str(room_map), "--out", str(tmp_path / "a")]) == 0
+    err = capsys.readouterr().err
+    notice, compiled = err.index(compile_notice.NOTICE), err.index("darepro: compiled in ")
+    assert notice < compiled < err.index("exploring:")
 
 
 def test_an_empty_kernel_cache_counts_as_a_first_compile(tmp_path):

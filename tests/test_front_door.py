@@ -137,3 +137,18 @@ def test_package_metadata_and_citation():
     paper = cff["references"][0]
     assert paper["doi"] == "10.48550/arXiv.2504.01980"
     assert paper["url"] == "https://arxiv.org/abs/2504.01980"
+
+
+def test_the_readme_episode_prints_what_the_command_prints(tmp_path, capsys):
+    """The README's first command, run: its summary line is the one the README shows."""
+    from darepro.cli import main
+
+    block = README.read_text(encoding="utf-8").split("## Run one episode")[1]
+    block = block.split("```console\n")[1].split("```")[0].splitlines()
+    command = block[0].removeprefix("$ .venv/bin/darepro ").split()
+    shown = next(line for line in block if line.startswith("da on "))
+    at = {flag: command.index(flag) + 1 for flag in ("--out", "--record")}
+    command[at["--out"]] = str(tmp_path / "da0")
+    command[at["--record"]] = str(tmp_path / "da0.rrd")
+    assert main([*command, "--quiet"]) == 0
+    assert shown in capsys.readouterr().out.splitlines()

@@ -34,7 +34,14 @@ def first_compile() -> bool:
     return not os.path.exists(index)
 
 
-def say_if_compiling() -> None:
-    """Print :data:`NOTICE` to standard error when :func:`first_compile` holds."""
-    if first_compile():
+def say_if_compiling() -> bool:
+    """Print :data:`NOTICE` to standard error when :func:`first_compile` holds; return it.
+
+    The kernels compile during the first step of the first episode: the episode's progress
+    bar starts after that step when this returns True, so that its time and rate leave the
+    compilation out (:class:`darepro.cli.episode.Progress`).
+    """
+    compiling = first_compile()
+    if compiling:
         print(NOTICE, file=sys.stderr, flush=True)
+    return compiling

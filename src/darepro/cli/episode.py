@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from tqdm import tqdm
@@ -22,7 +23,7 @@ from darepro.results import (
     sweep_orphans,
     write_result,
 )
-from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, StepRecord
+from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, EpisodeResult, StepRecord
 from darepro.sim.planners import get_planner, resolve_planner_config
 from darepro.world import load_world
 from darepro.world.mapfile import parse_number
@@ -245,18 +246,37 @@ def resolve_start(
 class Progress:
     """Progress bar over the interior area known (an observer of the episode).
 
-    Redrawn at most twice a second on a terminal and every 30 s into a log file.
+    Redrawn at most twice a second on a terminal and every 30 s into a log file. With
+    ``compiling`` (the time the compile notice was printed, :mod:`darepro.cli.compile_notice`)
+    the bar starts after the first step, in which numba compiles the kernels, and a line
+    says how long that took: the bar's time and rate are the episode's own.
     """
 
-    def __init__(self, world: World, disable: bool) -> None:
-        self.bar = tqdm(
-            total=round(world.interior_area_m2),
+    def __init__(self, world: World, disable: bool, compiling: float | None = None) -> None:
+        self.total = round(world.interior_area_m2)
+        self.disable = disable
+        self.compiling = compiling
+        self._bar: tqdm[Any] | None = None if compiling is not None else self._open()
+
+    def _open(self) -> tqdm[Any]:
+        return tqdm(
+            total=self.total,
             unit="m²",
             desc="exploring",
-            disable=disable,
+            disable=self.disable,
             mininterval=0.5 if sys.stderr.isatty() else 30.0,
             dynamic_ncols=True,
         )
+
+    @property
+    def bar(self) -> tqdm[Any]:
+        """The bar (opened at the first step when the kernels are compiling)."""
+        if self._bar is None:
+            if self.compiling is not None:
+                took = time.perf_counter() - self.compiling
+                print(f"darepro: compiled in {took:.1f} s", file=sys.stderr, flush=True)
+            self._bar = self._open()
+        return self._bar
 
     def __call__(self, rec: StepRecord) -> None:
         """Advance the bar to the coverage of ``rec``."""
@@ -267,6 +287,31 @@ class Progress:
         self.bar.update(done - self.bar.n)
         if rec.termination:
             self.bar.close()
+
+
+def summary(res: EpisodeResult, config: EpisodeConfig) -> str:
+    """Say what matters of an episode in one line: d_T, how much is explored, how it ended.
+
+    The explored fraction is of the whole interior (``known_whole_interior_fraction``);
+    fallbacks are plans that went to the nearest frontier outside the local window.
+
+    >>> import numpy as np
+    >>> res = EpisodeResult(1014.4, 3583, 2031, "no_reachable_frontier", np.zeros((1, 2), int),
+    ...     np.zeros(1), np.zeros(1), np.zeros(1, int), {}, 1.0, 9,
+    ...     known_whole_interior_fraction=1.0)
+    >>> summary(res, EpisodeConfig())
+    'd_T = 1014.4 m, explored 100.00% of the interior, 3583 steps, 2031 plans, 9 fallbacks; done: no reachable frontier is left'
+    """  # noqa: E501
+    if res.termination == "budget_exhausted":
+        ending = f"stopped: the step budget ran out (max_steps {config.max_steps})"
+    elif res.explored:
+        ending = "done: no reachable frontier is left"
+    else:
+        ending = "ended: no reachable frontier is left, but the map is not explored"
+    return (
+        f"d_T = {res.d_T_m:.1f} m, explored {res.known_whole_interior_fraction:.2%} of the "
+        f"interior, {res.steps} steps, {res.plans} plans, {res.fallbacks} fallbacks; {ending}"
+    )
 
 
 def parse_pairs(items: list[str], option: str) -> dict[str, str]:
@@ -395,9 +440,10 @@ def run(args: argparse.Namespace) -> int:
     jobs = plan_jobs(args, config)
     from darepro.cli.compile_notice import say_if_compiling
 
-    say_if_compiling()
+    compiling = time.perf_counter() if say_if_compiling() else None
     for job in jobs:
-        run_job(job, config, record, args.quiet, args.start_at)
+        run_job(job, config, record, args.quiet, args.start_at, compiling)
+        compiling = None  # the first episode compiled every kernel
     return 0
 
 
@@ -407,12 +453,13 @@ def run_job(
     record: RecordingConfig | None,
     quiet: bool,
     start_at: str | None = None,
+    compiling: float | None = None,
 ) -> None:
     """Run one planned episode, write its ``result.json`` (and recording) and report it."""
     for orphan in sweep_orphans(job.out, job.record):
         print(f"darepro: removed {orphan}, left by a killed run", file=sys.stderr)
     episode = Episode(job.world, job.start, config, job.prediction_world)
-    progress = Progress(job.world, disable=quiet)
+    progress = Progress(job.world, disable=quiet, compiling=compiling)
     pred = str(job.prediction_map) if job.prediction_map is not None else None
     if job.record is not None:
         from darepro.recording import record_episode
@@ -429,18 +476,20 @@ def run_job(
             res, job.world, job.start, config, job.index, prediction_map=pred, tags=job.tags
         ),
     )
-    print(
-        f"{config.planner.name} on {job.map_path} from "
-        f"{f'start {job.index}' if job.index is not None else f'{start_at}'}: "
-        f"d_T = {res.d_T_m:.1f} m, {res.steps} steps, {res.plans} plans, {res.termination}",
-        flush=True,
-    )
+    where = f"start {job.index}" if job.index is not None else f"{start_at}"
+    line = f"{config.planner.name} on {job.map_path} from {where}: {summary(res, config)}"
+    print(line, flush=True)
     if not res.explored:
+        hint = (
+            "raise --max-steps to let it finish"
+            if res.termination == "budget_exhausted"
+            else "see 'darepro map-info' for unreachable pockets and narrow passages"
+        )
         print(
             f"darepro: warning: the episode ended knowing {res.known_interior_fraction:.1%} of "
             f"the start's interior component and {res.known_whole_interior_fraction:.1%} of "
             f"the whole interior of {job.map_path}, below {EXPLORED_THRESHOLD:.0%}: it did not "
-            "explore the map (see 'darepro map-info' for unreachable parts and narrow passages)",
+            f"explore the map ({hint})",
             file=sys.stderr,
             flush=True,
         )
