@@ -8,6 +8,7 @@ not exist fails the way it would on a headless machine.
 import contextlib
 import errno
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -200,3 +201,85 @@ def test_a_viewer_on_the_default_port_is_not_handed_the_recording(recording):
         _stop(proc)
         if held is not None:
             held.close()
+
+
+def _serving(args, env, ports, timeout=60):
+    """Start ``darepro view`` and wait until the viewer listens on every one of ``ports``."""
+    proc = _start_view(args, env)
+    deadline = time.monotonic() + timeout
+    while not set(ports) <= _listening_ports(proc):
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline, f"not listening on {ports}"
+        time.sleep(0.2)
+    return proc
+
+
+def _freed(ports, timeout=10):
+    deadline = time.monotonic() + timeout
+    while any(port_in_use(p) for p in ports) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return not any(port_in_use(p) for p in ports)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP])
+def test_a_stop_signal_stops_the_viewer_server_and_frees_its_ports(recording, sig):
+    """``kill PID`` (or Ctrl-C to the PID alone, or a closed terminal) of ``darepro view
+    --web``: the rerun server it started stops too, and neither port is held after."""
+    port, grpc = _free_port(), _free_port()
+    args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
+    proc = _serving(args, _headless_env(), [port, grpc])
+    servers = psutil.Process(proc.pid).children(recursive=True)
+    assert servers
+    try:
+        proc.send_signal(sig)
+        assert proc.wait(timeout=30) == 128 + sig
+        _, gone_alive = psutil.wait_procs(servers, timeout=10)
+        assert not gone_alive
+        assert _freed([port, grpc])
+        assert f"stopped by {sig.name}" in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            _stop(proc)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_the_viewer_server_dies_with_a_killed_darepro_view(recording):
+    port, grpc = _free_port(), _free_port()
+    args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
+    proc = _serving(args, _headless_env(), [port, grpc])
+    servers = psutil.Process(proc.pid).children(recursive=True)
+    proc.kill()  # SIGKILL: no handler runs
+    proc.wait(timeout=30)
+    _, alive = psutil.wait_procs(servers, timeout=10)
+    for q in alive:
+        q.kill()
+    assert not alive and _freed([port, grpc])
+
+
+def test_the_web_viewer_says_to_wait_and_how_to_replay(recording):
+    port, grpc = _free_port(), _free_port()
+    args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
+    proc = _start_view(args, _headless_env())
+    try:
+        said = "".join(_read_until(proc, "opens at its last step"))
+        assert "the first load can take a minute" in said
+        assert "drag the time cursor at the bottom" in said
+    finally:
+        _stop(proc)
+
+
+def test_the_recording_opens_at_its_last_step(recording):
+    """The blueprint in the file has the time panel follow the data, so the viewer opens
+    with the cursor at the last step (the whole map), not at step 0 (an empty one)."""
+    import rerun.blueprint as rrb
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(recording)
+    (blueprint,) = reader.blueprints()
+    states = []
+    for chunk in reader.stream(store=blueprint).to_chunks():
+        batch = chunk.to_record_batch()
+        for name in batch.schema.names:
+            if str(chunk.entity_path) == "/time_panel" and name.endswith(":play_state"):
+                states += [v for cell in batch.column(name).to_pylist() for v in cell or []]
+    assert states == [rrb.components.PlayState.Following.value]

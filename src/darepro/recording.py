@@ -290,7 +290,8 @@ def map_blueprint() -> rrb.Blueprint:
     )
     return rrb.Blueprint(
         rrb.Horizontal(map_view, rrb.Vertical(*series, text), column_shares=[3, 1]),
-        rrb.TimePanel(timeline="step", play_state="paused", state="collapsed"),
+        # following the data: the viewer opens at the last step, the whole explored map
+        rrb.TimePanel(timeline="step", play_state="following", state="collapsed"),
         collapse_panels=True,
     )
 

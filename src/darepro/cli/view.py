@@ -15,18 +15,31 @@ line must be free): the recording always opens in the viewer this command starts
 The viewer's own output goes through :func:`viewer_line`: its address lines are dropped
 (this command prints the one address to open, with 127.0.0.1, where Rerun's own line says
 ``localhost``), and its colour codes are removed when the output is not a terminal.
+
+The viewer dies with this command (:func:`relay`): it runs in a process group of its own,
+SIGTERM, SIGINT and SIGHUP to this command stop that whole group (and wait for it) before
+the command exits with 128 plus the signal's number, and on Linux the viewer is also told
+to stop when this command dies in any other way (``PR_SET_PDEATHSIG``), so that no web
+server is left holding its ports. The recording opens at its last step (the blueprint's
+time panel follows the data, :func:`darepro.recording.map_blueprint`); the command says
+how to replay it, and for the web viewer that its first load can take a minute without a
+GPU.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
+from types import FrameType
+from typing import Any
 from urllib.parse import quote
 
 from darepro.recording import RecordingError
@@ -231,9 +244,18 @@ def run(args: argparse.Namespace) -> int:
                 f"from another machine: ssh -L {port}:{LOCALHOST}:{port} -L "
                 f"{grpc_port}:{LOCALHOST}:{grpc_port} THIS_HOST, then open that address there"
             )
+        say(
+            "in a browser without a GPU (software rendering) the first load can take a "
+            "minute: wait for the map to appear"
+        )
     else:
         say(f"opening {path} in a new native viewer (gRPC port {grpc_port}; close it to exit)")
+    say(REPLAY)
     status = relay(cmd, sys.stderr.isatty())
+    if status > 128 and status - 128 in STOP_SIGNALS:
+        name = signal.Signals(status - 128).name
+        say(f"stopped by {name}; the viewer it started has stopped too")
+        return status
     if status != 0 and not web:
         say(
             f"the native viewer exited with status {status} (no usable display or graphics "
@@ -259,21 +281,94 @@ def viewer_line(line: str, terminal: bool) -> str | None:
     return line if terminal else plain
 
 
+REPLAY = (
+    "the recording opens at its last step (the whole episode); drag the time cursor at "
+    "the bottom, or press the play button there, to replay it from step 0"
+)
+
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
+"""Signals that stop this command and the viewer it started (:func:`relay`)."""
+
+STOP_WAIT_S = 10.0
+"""Seconds the viewer gets to exit after SIGTERM before it is killed."""
+
+
 def relay(cmd: list[str], terminal: bool) -> int:
-    """Run the viewer, pass its output through :func:`viewer_line`; return its exit status."""
+    """Run the viewer, pass its output through :func:`viewer_line`; return its exit status.
+
+    The viewer runs in a process group of its own. SIGTERM, SIGINT (Ctrl-C) and SIGHUP to
+    this process stop that group, wait for it, and make the status ``128 + signal``; and on
+    Linux the viewer gets SIGTERM should this process die without a word (SIGKILL).
+    """
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, errors="replace"
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        errors="replace",
+        start_new_session=True,  # its own group: stopped as one, whoever got the signal
+        preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
     )
     assert proc.stdout is not None
+    received: list[int] = []
+
+    def stop(signum: int, _frame: FrameType | None) -> None:
+        if not received:
+            received.append(signum)
+            _terminate(proc)
+
+    with _handling(STOP_SIGNALS, stop):
+        try:
+            for line in proc.stdout:
+                shown = viewer_line(line, terminal)
+                if shown is not None:
+                    sys.stderr.write(shown)
+                    sys.stderr.flush()
+        finally:
+            if proc.poll() is None and not received:
+                _terminate(proc)  # an error of this command's own: leave nothing behind
+            status = _wait(proc)
+    return 128 + received[0] if received else status
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child, before exec
+    """Ask Linux to send the viewer SIGTERM when this process dies (``PR_SET_PDEATHSIG``)."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)
+
+
+@contextlib.contextmanager
+def _handling(
+    signals: Iterable[signal.Signals], handler: Callable[[int, FrameType | None], None]
+) -> Iterator[None]:
+    """Install ``handler`` for ``signals`` for the ``with`` block, then restore the old ones."""
+    before: dict[signal.Signals, Any] = {}
+    for sig in signals:
+        with contextlib.suppress(ValueError, OSError):  # not the main thread; no SIGHUP
+            before[sig] = signal.signal(sig, handler)
     try:
-        for line in proc.stdout:
-            shown = viewer_line(line, terminal)
-            if shown is not None:
-                sys.stderr.write(shown)
-                sys.stderr.flush()
-    except KeyboardInterrupt:  # Ctrl-C reaches the viewer too; wait for it to close
-        pass
-    return proc.wait()
+        yield
+    finally:
+        for sig, old in before.items():
+            signal.signal(sig, old)
+
+
+def _terminate(proc: subprocess.Popen[str]) -> None:
+    """Send SIGTERM to the viewer's whole process group (the viewer and any child of it)."""
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGTERM)
+
+
+def _wait(proc: subprocess.Popen[str]) -> int:
+    """Wait for the viewer; kill its group if it has not exited :data:`STOP_WAIT_S` later."""
+    try:
+        return proc.wait(timeout=STOP_WAIT_S)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        return proc.wait()
 
 
 def say(message: str) -> None:
