@@ -27,9 +27,16 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
-# The defaults, found from the Snakefile so that any working directory (-d) works;
-# --configfile FILE and --config KEY=VALUE are merged on top.
-configfile: str(Path(workflow.basedir) / "workflow" / "config.yaml")
+# The defaults, found from this file so that any working directory (-d) works, and so that
+# a lab's own Snakefile may include this one (darepro init-experiment); a LAB_CONFIG it
+# names before the include is merged over them, and --configfile FILE and --config
+# KEY=VALUE on top of both.
+configfile: str(Path(workflow.current_basedir) / "workflow" / "config.yaml")
+
+
+if "LAB_CONFIG" in globals():
+
+    configfile: LAB_CONFIG
 
 
 include: "workflow/rules/common.smk"

@@ -13,7 +13,7 @@ from darepro.experiments import CLUTTERED, EXPERIMENTS, all_episodes, episodes_f
 from darepro.experiments import PREDICTIONS
 from darepro.sim.planners import planner_names
 
-ROOT = Path(workflow.basedir)
+ROOT = Path(workflow.current_basedir).parents[1]  # the repository, wherever the main Snakefile
 
 # Before validate: a repeated key (two planner labels), an alias bomb, 2.0 for an integer,
 # NaN or infinity would otherwise pass or hang it, and a misspelt key would print the whole

@@ -97,6 +97,12 @@ COMMANDS: list[tuple[str, str, str]] = [
     ("report", "darepro.cli.report", "write the Markdown report of a results directory"),
     ("check", "darepro.cli.check", "check a run against the paper's claims (exit 1 if one fails)"),
     (
+        "init-experiment",
+        "darepro.cli.init_experiment",
+        "start a lab's own experiment folder (config, maps, planners, results) that runs "
+        "darepro's workflow",
+    ),
+    (
         "user-report",
         "darepro.cli.user_report",
         "tables, curves and report of a user experiment (workflow/rules/user.smk)",
