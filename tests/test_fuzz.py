@@ -149,7 +149,8 @@ def test_fuzz_many_workflow_configs(tmp_path, seed):
 
 def check_workflow_cases(tmp_path, seed: int, n: int) -> None:
     """Every case passes the workflow's load-time checks or stops them with a ConfigError
-    (a short message) or a schema error, in under 5 s, never with another exception."""
+    (a short message), in under 5 s, never with another exception (a schema error included:
+    darepro's checks validate the schema first)."""
     import time
 
     import jsonschema
@@ -174,4 +175,6 @@ def check_workflow_cases(tmp_path, seed: int, n: int) -> None:
             outcomes["yaml"] += 1
         assert time.perf_counter() - t0 < 5, (i, text)
     assert outcomes["pass"] > 0 and outcomes["config"] > n // 10, outcomes
-    assert outcomes["schema"] > n // 20, outcomes
+    # darepro validates the schema itself first, so a schema error is a one-line ConfigError
+    # too, never Snakemake's dump of the schema
+    assert outcomes["schema"] == 0, outcomes

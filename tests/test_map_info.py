@@ -90,3 +90,46 @@ def test_map_info_cli_json_and_picture(tmp_path, capsys):
 def test_map_info_cli_missing_file(tmp_path, capsys):
     assert main(["map-info", str(tmp_path / "nope.csv")]) == 2
     assert "no such map file" in capsys.readouterr().err
+
+
+def _write(tmp_path, name, text, starts=None):
+    p = tmp_path / f"{name}.csv"
+    p.write_text(text)
+    if starts is not None:
+        (tmp_path / f"{name}.starts.csv").write_text(f"x_m,y_m\n{starts}\n")
+    return p
+
+
+TWO_ROOMS_SLIT = (
+    "0,0,10,0\n10,0,10,4\n10,4,0,4\n0,4,0,0\n"  # a 10 x 4 m box
+    "5,0,5,1.9\n5,2.5,5,4\n"  # split by a wall with a 0.6 m gap: one free cell across
+)
+
+
+def test_a_narrow_passage_is_listed_with_where_it_is_and_what_it_means(tmp_path, capsys):
+    m = _write(tmp_path, "slit", TWO_ROOMS_SLIT, "1.125,1.125")
+    assert main(["map-info", str(m)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    (head,) = [line for line in out if line.startswith("passages ")]
+    assert "narrow in 1 place(s) where a 0.5 m square (2 x 2 cells) cannot pass" in head
+    assert "what lies beyond may stay unexplored" in head
+    (place,) = [line for line in out if "reached only through a passage narrower" in line]
+    x = float(place.split("at x=")[1].split(",")[0])
+    assert x > 5  # the room beyond the slit, not the start's
+    assert "pockets           0 part(s)" in "\n".join(out)  # one component: no pocket
+
+
+def test_each_place_is_listed_once(tmp_path, capsys):
+    """A sealed room (a pocket) that is also open to nothing the walls close: listed under
+    pockets only, not again as a grid gap; and the words are map-info's own."""
+    text = "0,0,10,0\n10,0,10,10\n10,10,0,10\n0,10,0,0\n6,6,8,6\n8,6,8,8\n8,8,6,8\n6,8,6,6\n"
+    m = _write(tmp_path, "pocket", text, "1.125,1.125")
+    assert main(["map-info", str(m)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("at x=6.375, y=6.375") == 1
+    assert "interior_area_m2" in out and "what the robot can come to know" in out
+    assert "free_area_m2" in out and "the free space the walls enclose" in out
+    assert "no episode sees them" in out
+    assert main(["map-info", str(m), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["pockets"]) == 1 and doc["grid_gaps"] == [] and doc["narrow"] == []

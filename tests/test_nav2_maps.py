@@ -64,11 +64,12 @@ def test_the_warehouse_floor_runs_to_the_image_edge_which_bounds_it(nav2_dir):
     imp = import_raster(nav2_dir / "warehouse.yaml")
     assert imp.leaks == []
     assert imp.edge_m == pytest.approx((200 + 267) * 0.03)  # the dock door and the opening
-    [note] = imp.notes()
-    assert "reaches the edge of the image along 14.01 m" in note and "map_server" in note
+    edge, meaning = imp.notes()
+    assert "the interior reaches the image's edge along 14.01 m" in edge
+    assert "a floor that runs out of the image" in edge and "the image's edge is a wall" in meaning
     world = load_world(nav2_dir / "warehouse.yaml", EpisodeConfig())
     assert ndimage.label(world.interior, structure=np.ones((3, 3), bool))[1] == 1
-    assert world.interior_area_m2 == pytest.approx(imp.interior_area_m2, rel=0.1)
+    assert world.interior_area_m2 == pytest.approx(imp.free_area_m2, rel=0.1)
 
 
 def test_a_door_to_a_yard_is_a_genuine_leak_named_once(tmp_path):
@@ -85,11 +86,15 @@ def test_a_door_to_a_yard_is_a_genuine_leak_named_once(tmp_path):
     [gap] = imp.leaks
     assert gap.width_m == pytest.approx(0.9, abs=2 * res)  # the jambs are ragged
     assert 50 <= gap.cols[0] <= 56 and 104 <= gap.rows[0] <= gap.rows[1] <= 126
-    [note] = imp.notes()
-    assert "1 gap(s)" in note and f"--close-gaps {gap.width_m:.2f}" in note
+    note, _meaning = imp.notes()
+    assert imp.closure is not None and imp.closure.share < 0.02  # the yard, 6.5 m²
+    assert "through 1 gap in its walls" in note
+    assert f"beyond it lie {imp.closure.removal()}: --close-gaps {gap.width_m:g} closes it" in note
     inside = import_raster(tmp_path / "yard.yaml", RasterOptions(close_gaps_m=gap.width_m))
     assert len(inside.gaps_closed) == 1 and inside.edge_m == 0
     assert not inside.interior[:, :52].any() and inside.interior[100, 300]
+    # the note said what the closure removes: the yard, as measured here after it
+    assert imp.closure.removed_m2 == pytest.approx(imp.interior_m2 - inside.interior_m2)
 
 
 def test_import_map_prints_the_note_and_opens_the_warehouse(nav2_dir, tmp_path, capsys):
@@ -97,8 +102,9 @@ def test_import_map_prints_the_note_and_opens_the_warehouse(nav2_dir, tmp_path, 
     assert main(["import-map", str(nav2_dir / "warehouse.yaml"), "--out", str(out)]) == 0
     io = capsys.readouterr()
     assert "segments" in io.out and out.exists()
-    [line] = io.err.strip().splitlines()
-    assert line.startswith("darepro: note: ") and "bounds the world" in line
+    edge, meaning = io.err.strip().splitlines()
+    assert edge.startswith("darepro: note: ") and "reaches the image's edge along" in edge
+    assert meaning.startswith("darepro: note: ") and "the image's edge is a wall" in meaning
 
 
 def test_the_start_s_region_is_the_interior(nav2_dir, tmp_path):
@@ -108,9 +114,9 @@ def test_the_start_s_region_is_the_interior(nav2_dir, tmp_path):
     img[150:175, 100:200] = OCC  # a closed 4.8 x 1.05 m room in the depot's floor
     img[152:173, 102:198] = FREE
     write_map_server(tmp_path / "room.yaml", img, res)
-    assert import_raster(tmp_path / "room.yaml").interior_area_m2 > 300  # the depot
+    assert import_raster(tmp_path / "room.yaml").free_area_m2 > 300  # the depot
     h = img.shape[0]
     x, y = 150 * res, (h - 162) * res  # in the room (origin 0, 0)
     (tmp_path / "room.starts.csv").write_text(f"x_m,y_m\n{x!r},{y!r}\n")
     imp = import_raster(tmp_path / "room.yaml")
-    assert imp.interior_area_m2 == pytest.approx(21 * 96 * res * res)
+    assert imp.free_area_m2 == pytest.approx(21 * 96 * res * res)

@@ -14,7 +14,7 @@ from scipy import ndimage
 
 from darepro.cli import main
 from darepro.config import EpisodeConfig
-from darepro.errors import MapFileError
+from darepro.errors import ConfigError, MapFileError
 from darepro.sim.lidar import scan
 from darepro.world import load_map, load_world
 from darepro.world.mapfile import read_segments
@@ -141,7 +141,7 @@ def test_interior_area_matches_the_drawing_and_negate_inverts(tmp_path: Path) ->
     write_map_server(tmp_path / "m.yaml", img, RES)
     write_map_server(tmp_path / "n.yaml", 255 - img, RES, negate=1)
     imp = import_raster(tmp_path / "m.yaml")
-    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
+    assert imp.free_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
     np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").segments, imp.walls.segments)
     # The pillar is an island: outline plus hatch lines, so no free 0.25 m cell is inside it.
     assert imp.n_hatch == 10
@@ -173,13 +173,14 @@ def test_unknown_closes_the_map_and_the_image_edge_bounds_it(tmp_path: Path) -> 
     img[30:170, 30:270] = WHITE  # no black walls at all: only unknown around
     write_map_server(tmp_path / "u.yaml", img, RES)
     imp = import_raster(tmp_path / "u.yaml")
-    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img))
+    assert imp.free_area_m2 == pytest.approx(drawn_free_m2(img))
     assert imp.edge_m == 0 and imp.notes() == []
     # unknown free: everything is free, and the image's edge is the edge of the world
     free = import_raster(tmp_path / "u.yaml", RasterOptions(unknown="free"))
     assert free.interior.all() and free.edge_m == pytest.approx(2 * (200 + 300) * RES)
-    [note] = free.notes()
-    assert "reaches the edge of the image along 50.00 m" in note
+    edge, meaning = free.notes()
+    assert "the interior reaches the image's edge along 50.00 m" in edge
+    assert "for the episode, the image's edge is a wall" in meaning
     world = load_world(tmp_path / "u.yaml", EpisodeConfig(), raster=RasterOptions(unknown="free"))
     assert world.interior_area_m2 == pytest.approx(200 * 300 * RES * RES, rel=0.1)
 
@@ -195,7 +196,7 @@ def test_specks_below_the_documented_size_are_removed(tmp_path: Path) -> None:
     imp = import_raster(tmp_path / "s.yaml")
     blobs = ndimage.label(img == BLACK, structure=np.ones((3, 3), bool))[1]
     assert imp.specks_removed == blobs - 2  # every blob but the walls and the pillar
-    assert imp.interior_area_m2 == pytest.approx(clean, rel=0.02)
+    assert imp.free_area_m2 == pytest.approx(clean, rel=0.02)
     kept = import_raster(tmp_path / "s.yaml", RasterOptions(min_obstacle_m2=0.0))
     assert kept.specks_removed == 0 and len(kept.walls) > len(imp.walls) + 4 * 50
 
@@ -224,7 +225,7 @@ def test_a_gap_the_grid_closes_is_no_leak(tmp_path: Path) -> None:
     write_map_server(tmp_path / "leak.yaml", img, RES)
     imp = import_raster(tmp_path / "leak.yaml")
     assert imp.leaks == [] and imp.gaps_closed == [] and imp.notes() == []
-    assert imp.interior_area_m2 == pytest.approx(INSIDE_M2, abs=3 * RES * RES)
+    assert imp.free_area_m2 == pytest.approx(INSIDE_M2, abs=3 * RES * RES)
     assert not imp.interior[:20].any() and not imp.interior[:, :20].any()
     world = load_world(tmp_path / "leak.yaml", EpisodeConfig())
     assert one_component(world) and world.interior_area_m2 == pytest.approx(INSIDE_M2, rel=0.1)
@@ -232,28 +233,36 @@ def test_a_gap_the_grid_closes_is_no_leak(tmp_path: Path) -> None:
 
 def test_a_genuine_leak_is_named_once_and_closed_when_asked(tmp_path: Path) -> None:
     """A 0.8 m gap: the grid keeps it open and the free space outside reaches the image's
-    edge. The map opens (the image's edge bounds the world, as in map_server), the gap is
-    named once with its place and width and the flag that closes it; --close-gaps 0.8
-    closes it and leaves the room alone."""
+    edge. The map opens (the image's edge bounds the world, as in map_server) and the gap is
+    named once with its place and width. Outside lies a fifth of the interior, so closing it
+    is not suggested and --close-gaps 0.8 is refused, naming the area, unless forced; then
+    it closes the gap and leaves the room alone."""
     img, (r, c) = leaky_plan(gap_px=16)
     write_map_server(tmp_path / "leak.yaml", img, RES)
     imp = import_raster(tmp_path / "leak.yaml")
-    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=0.01)
+    assert imp.free_area_m2 == pytest.approx(drawn_free_m2(img), rel=0.01)
     [gap] = imp.leaks
     assert gap.width_m == pytest.approx(0.8)
     x, y = read_raster(tmp_path / "leak.yaml").pixel_center_m(r + 8, c + 2)
     assert abs(gap.x_m - x) <= 2 * RES and abs(gap.y_m - y) <= 2 * RES
-    [note] = imp.notes()
+    note, meaning = imp.notes()
     assert note.startswith(str(tmp_path / "leak.yaml"))
-    assert "1 gap(s)" in note and "0.80 m wide" in note and "--close-gaps 0.80" in note
+    assert "through 1 gap in its walls" in note and "0.80 m wide" in note
+    assert imp.closure is not None and 0.15 < imp.closure.share < 0.3  # the ring outside
+    assert f"would remove {imp.closure.removal()}, more than 10%" in note
+    assert "no --close-gaps is suggested" in note and "--close-gaps 0" not in note
+    assert "the robot explores all free space up to it" in meaning
     world = load_world(tmp_path / "leak.yaml", EpisodeConfig())
     assert one_component(world)  # inside and outside, joined through the gap
-    closed = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.8))
+    with pytest.raises(ConfigError, match=r"--close-gaps 0\.8 would remove .* more than 10%"):
+        import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.8))
+    forced = RasterOptions(close_gaps_m=0.8, force_close_gaps=True)
+    closed = import_raster(tmp_path / "leak.yaml", forced)
     assert len(closed.gaps_closed) == 1 and closed.leaks == [] and closed.edge_m == 0
-    assert closed.interior_area_m2 == pytest.approx(INSIDE_M2, rel=0.01)
-    world = load_world(
-        tmp_path / "leak.yaml", EpisodeConfig(), raster=RasterOptions(close_gaps_m=0.8)
-    )
+    assert closed.free_area_m2 == pytest.approx(INSIDE_M2, rel=0.01)
+    [applied] = closed.notes()
+    assert "--close-gaps 0.8 closed 1 gap" in applied and "(--force-close-gaps)" in applied
+    world = load_world(tmp_path / "leak.yaml", EpisodeConfig(), raster=forced)
     assert one_component(world) and world.interior_area_m2 < 1.01 * INSIDE_M2
     too_narrow = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.4))
     assert too_narrow.gaps_closed == [] and too_narrow.edge_m > 0
@@ -270,7 +279,7 @@ def test_large_map_interior_within_two_percent(tmp_path: Path) -> None:
         img[500:540, c : c + 3] = WHITE
     write_map_server(tmp_path / "big.yaml", img, RES)
     imp = import_raster(tmp_path / "big.yaml")
-    assert imp.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
+    assert imp.free_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
     world = load_world(tmp_path / "big.yaml", EpisodeConfig())
     assert world.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=0.02)
 
@@ -415,7 +424,7 @@ def test_scale_and_raw_states_and_in_between_pixels_are_walls(tmp_path: Path) ->
     occ, free, unknown = raster.states()
     assert unknown[50, 80] and 0 < raster.values[50, 80] < 100 and free[50, 50] and occ[0, 0]
     imp = import_raster(tmp_path / "s.yaml")  # the grey wall splits the room: largest half
-    assert imp.interior_area_m2 == pytest.approx(70 * 100 * RES * RES)
+    assert imp.free_area_m2 == pytest.approx(70 * 100 * RES * RES)
     raw = np.full((120, 160), 100, np.uint8)  # raw: the grey value is the occupancy percent
     raw[10:110, 10:150] = 0
     raw[60, 60] = 50  # 0.5: neither above 0.65 nor below 0.196: unknown
@@ -432,11 +441,11 @@ def test_the_interior_is_the_largest_region_on_the_grid_or_the_one_asked_for(
     img[187:196, 102:118] = WHITE
     write_map_server(tmp_path / "leak.yaml", img, RES)
     imp = import_raster(tmp_path / "leak.yaml")
-    assert imp.interior_area_m2 == pytest.approx(INSIDE_M2, abs=3 * RES * RES)
+    assert imp.free_area_m2 == pytest.approx(INSIDE_M2, abs=3 * RES * RES)
     raster = read_raster(tmp_path / "leak.yaml")
     closet = raster.pixel_center_m(191, 110)
     small = import_raster(tmp_path / "leak.yaml", RasterOptions(interior_at=closet))
-    assert small.interior_area_m2 == pytest.approx(9 * 16 * RES * RES)
+    assert small.free_area_m2 == pytest.approx(9 * 16 * RES * RES)
     outside = raster.pixel_center_m(5, 5)
     ring = import_raster(tmp_path / "leak.yaml", RasterOptions(interior_at=outside))
     assert ring.interior[0].all() and not ring.interior[100, 100]

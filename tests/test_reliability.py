@@ -256,7 +256,7 @@ def test_a_door_the_grid_closes_is_warned_reported_and_flagged(tmp_path, capsys)
     world = load_world(m, EpisodeConfig())
     starts = np.array([world.frame.cell_of((1.0, 1.0))])
     info = map_info(world, starts)
-    assert len(info.unreachable) == 1 and info.unreachable[0].xy_m[0] > 6
+    assert len(info.pockets) == 1 and info.pockets[0].xy_m[0] > 6
     assert len(info.grid_gaps) == 1 and info.grid_gaps[0].parts == 2
 
 
@@ -265,16 +265,16 @@ def test_map_info_lists_a_sealed_pocket(tmp_path, capsys):
     m = write(tmp_path / "pocket.csv", pocket)
     write(tmp_path / "pocket.starts.csv", "x_m,y_m\n1.125,1.125\n")
     rc, out, _ = run_cli(capsys, "map-info", str(m))
-    assert rc == 0 and "unreachable       1 interior components hold no start" in out
-    assert "2.25 m2 (36 cells) at x=6.375, y=6.375" in out
+    assert rc == 0 and "pockets           1 part(s) of the interior that no start reaches" in out
+    assert "  2.25 m² (36 cells) at x=6.375, y=6.375" in out
 
 
-def test_the_committed_maps_have_no_unreachable_parts_or_grid_gaps():
+def test_the_committed_maps_have_no_pockets_narrow_places_or_grid_gaps():
     world = load_world(MAZE, EpisodeConfig())
     from darepro.world.starts import start_cells
 
     info = map_info(world, start_cells(world, MAZE))
-    assert info.unreachable == () and info.grid_gaps == ()
+    assert info.pockets == () and info.grid_gaps == () and info.narrow == ()
 
 
 # 5. a killed run's temporary files are swept when the same job starts again -------------

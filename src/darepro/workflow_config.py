@@ -373,6 +373,7 @@ def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".")
                 min_obstacle_m2=entry.get("min_obstacle_m2", 0.01),
                 close_gaps_m=entry.get("close_gaps_m", 0.0),
                 interior_at=tuple(at) if at is not None else None,
+                force_close_gaps=bool(entry.get("force_close_gaps", False)),
             )
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None

@@ -50,10 +50,17 @@ if "user_experiment" in config:
                 if starts_path_for(input[0]).exists():
                     shutil.copyfile(starts_path_for(input[0]), starts_path_for(output[0]))
             else:
-                shell(
-                    "{params.darepro} import-map {input:q} --out {output:q} {params.args} "
-                    "> {log:q} 2>&1"
-                )
+                try:
+                    shell(
+                        "{params.darepro} import-map {input:q} --out {output:q} "
+                        "{params.args} > {log:q} 2>&1"
+                    )
+                finally:  # the map's notes (or its error), on Snakemake's own stderr, once
+                    said = Path(log[0])
+                    text = said.read_text(errors="replace") if said.exists() else ""
+                    for line in text.splitlines():
+                        if line.startswith(("darepro: note:", "darepro: error:")):
+                            print(line, file=sys.stderr, flush=True)
 
     rule user_episodes:
         conda:

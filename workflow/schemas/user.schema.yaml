@@ -32,6 +32,7 @@ properties:
         unknown: {enum: [wall, free]}
         min_obstacle_m2: {type: number, minimum: 0}
         close_gaps_m: {type: number, minimum: 0}
+        force_close_gaps: {type: boolean, description: "close them even if that removes more than 10% of the interior"}
         interior_at:
           type: array
           items: {type: number}

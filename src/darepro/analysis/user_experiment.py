@@ -282,6 +282,8 @@ def import_map_args(entry: Mapping[str, Any]) -> str:
         args.append(f"--min-obstacle={entry['min_obstacle_m2']}")
     if "close_gaps_m" in entry:
         args.append(f"--close-gaps={entry['close_gaps_m']}")
+    if entry.get("force_close_gaps"):
+        args.append("--force-close-gaps")
     if "interior_at" in entry:
         args.append("--interior-at=" + ",".join(str(v) for v in entry["interior_at"]))
     return " ".join(shlex.quote(a) for a in args)

@@ -40,7 +40,7 @@ COMMANDS: list[tuple[str, str, str]] = [
     (
         "map-info",
         "darepro.cli.map_info",
-        "print a map's bounding box, interior area, loops and dead ends",
+        "print a map's bounding box, interior, free area, loops, dead ends, passages and pockets",
     ),
     (
         "import-map",
@@ -206,6 +206,9 @@ def _main(argv: list[str], command: str | None) -> int:
         if short is not None and command is not None and not {"-h", "--help"} & set(argv):
             print(f"darepro: error: {short}", file=sys.stderr)
             return 2
+    from darepro.cli.map_options import forget_notes
+
+    forget_notes()  # each command says a map's notes once (several may run in one process)
     try:
         parser = build_parser(command or "")  # imports the command's module
         args = parser.parse_args(argv)

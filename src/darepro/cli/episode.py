@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 from tqdm import tqdm
 
-from darepro.cli.map_options import add_map_options, raster_options
+from darepro.cli.map_options import add_map_options, raster_options, say_notes
 from darepro.config import EpisodeConfig, from_mapping, load_episode_config, to_mapping
 from darepro.errors import ConfigError, StartLocationError
 from darepro.results import (
@@ -389,6 +389,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
         key = (str(path), like_path)
         if key not in worlds:
             worlds[key] = load_world(path, config, like=like, raster=raster_options(args))
+            say_notes(worlds[key].walls.notes)
         return worlds[key]
 
     jobs = []

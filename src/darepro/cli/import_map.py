@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
-from darepro.cli.map_options import add_map_options, raster_options
+from darepro.cli.map_options import add_map_options, raster_options, say_notes
 from darepro.errors import ConfigError, StartLocationError
 
 
@@ -97,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     world = build_world(imp.walls, cfg.grid, cfg.sensor.max_range_m)
     if world.interior.sum() == 0:
         raise ConfigError(
-            f"{args.map}: the interior ({imp.interior_area_m2:.2f} m²) holds no free "
+            f"{args.map}: the free area ({imp.free_area_m2:.2f} m²) holds no free "
             f"{cfg.grid.cell_size_m:g} m cell of the simulator"
         )
     starts_in = starts_path_for(args.map)
@@ -134,15 +133,13 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"{args.map}: {w} x {h} pixels of {imp.raster.resolution_m:g} m, "
         f"{len(imp.walls)} segments ({imp.n_boundary} boundary, {imp.n_hatch} hatch), "
-        f"interior {imp.interior_area_m2:.1f} m² ({world.interior_area_m2:.1f} m² in "
-        f"{cfg.grid.cell_size_m:g} m cells), {imp.specks_removed} specks removed, "
+        f"free area {imp.free_area_m2:.1f} m², interior {world.interior_area_m2:.1f} m² in "
+        f"{cfg.grid.cell_size_m:g} m cells, {imp.specks_removed} specks removed, "
         f"{len(imp.gaps_closed)} gaps closed, {seconds:.2f} s -> {args.out}"
     )
     for gap in imp.gaps_closed:
         print(f"  closed gap at {gap.describe()}")
     if starts_how:
         print(f"  start locations {starts_how} -> {starts_out}")
-    for note in [origin, *imp.notes()]:
-        if note is not None:
-            print(f"darepro: note: {note}", file=sys.stderr)
+    say_notes([origin, *imp.walls.notes])
     return 0

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
+from collections.abc import Iterable
 from typing import TYPE_CHECKING
 
 from darepro.errors import ConfigError, short_repr
@@ -24,8 +26,8 @@ here so that a command's ``--help`` imports nothing heavy (a test keeps the two 
 def add_map_options(p: argparse.ArgumentParser) -> None:
     """Add the image-map options to a subcommand.
 
-    ``--resolution``, ``--origin``, ``--unknown``, ``--min-obstacle``, ``--close-gaps`` and
-    ``--interior-at``.
+    ``--resolution``, ``--origin``, ``--unknown``, ``--min-obstacle``, ``--close-gaps``,
+    ``--force-close-gaps`` and ``--interior-at``.
     """
     g = p.add_argument_group(
         "image maps", "for a map_server .yaml or a bare .pgm/.png map (see docs/maps.md)"
@@ -57,8 +59,16 @@ def add_map_options(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.0,
         metavar="M",
-        help="close gaps in the walls up to this width, metres (default 0: close none; a gap "
-        "up to 1 m through which the interior reaches the image's edge is named in a note)",
+        help="close the gaps up to this width, metres, through which the interior reaches "
+        "the image's edge, leaving out what lies beyond (default 0: close none; each such "
+        "gap up to 1 m is named in a note, with the interior closing it would remove); "
+        "refused if that removes more than 10%% of the interior",
+    )
+    g.add_argument(
+        "--force-close-gaps",
+        action="store_true",
+        help="close them even when that removes more than 10%% of the interior (the gaps "
+        "are then doors: of rooms, or to free space the robot may explore)",
     )
     g.add_argument(
         "--interior-at",
@@ -112,4 +122,26 @@ def raster_options(args: argparse.Namespace) -> RasterOptions:
         min_obstacle_m2=args.min_obstacle,
         close_gaps_m=args.close_gaps,
         interior_at=(at[0], at[1]) if at is not None else None,
+        force_close_gaps=args.force_close_gaps,
     )
+
+
+_SAID: set[str] = set()
+"""The notes this process has printed: each is printed once, however often its map is read."""
+
+
+def forget_notes() -> None:
+    """Forget the notes said, so that the next command says them again."""
+    _SAID.clear()
+
+
+def say_notes(notes: Iterable[str | None]) -> None:
+    """Print each note (a map's, :attr:`darepro.world.WallMap.notes`) once to standard error.
+
+    The commands that read a map (``map-info``, ``show-map``, ``episode``, ``import-map``)
+    call it with what they read, so they all say the same about it.
+    """
+    for note in notes:
+        if note and note not in _SAID:
+            _SAID.add(note)
+            print(f"darepro: note: {note}", file=sys.stderr, flush=True)

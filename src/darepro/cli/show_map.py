@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from darepro.cli.map_options import add_map_options, raster_options
+from darepro.cli.map_options import add_map_options, raster_options, say_notes
 from darepro.errors import ConfigError
 
 
@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--out: {str(args.out)!r}; expected a .png or .pdf file")
     from darepro.world.preview import show_map
 
-    show_map(args.map, args.out, raster_options(args))
+    world = show_map(args.map, args.out, raster_options(args))
     print(f"{args.map} -> {args.out}")
+    say_notes(world.walls.notes)
     return 0

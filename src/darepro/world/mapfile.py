@@ -97,6 +97,10 @@ class WallMap:
     """Zero-length segments of the file, ``(K, 2)`` metres: no wall to the lidar or to the
     paper protocol's raster, but a cell each to the public code's (``protocol.walls =
     "line"``), which draws what its file says."""
+    notes: tuple[str, ...] = ()
+    """What a user should know about how the walls were made, one line each: an image map's
+    gaps to the image's edge and what they mean (:mod:`darepro.world.leaks`). Every command
+    that reads a map prints them, once (``darepro: note: ...``)."""
 
     def __post_init__(self) -> None:
         seg = np.ascontiguousarray(self.segments, dtype=np.float64).reshape(-1, 4)

@@ -1,27 +1,34 @@
 """Figures that describe an environment: size, interior area, loops, dead ends, passages.
 
 All figures are computed from the ground-truth raster (:class:`~darepro.world.truth.World`,
-0.25 m cells by default) except ``free_area_m2``, which is geometric.
+0.25 m cells by default) except ``free_area_m2``, which is geometric. Each word has one
+meaning, here, in ``darepro map-info``, ``show-map``, ``import-map`` and the docs:
 
-* ``interior_area_m2``: interior cells times the cell area. This is *the* interior area of
-  darepro: the area the robot can come to know (cells touching a wall are occupied, not
-  interior). It is smaller than the geometric free area by about half a cell along every
-  wall face.
-* ``free_area_m2``: the area of the faces of the wall arrangement that contain interior
-  cells (shapely ``polygonize`` of the noded walls), square metres.
+* **interior** (``interior_area_m2``): interior cells times the cell area, the free cells
+  that no wall touches, enclosed by walls. This is *the* interior area of darepro: the area
+  the robot can come to know. It is smaller than the free area by about half a cell along
+  every wall face.
+* **free area** (``free_area_m2``): the area of the faces of the wall arrangement that
+  contain interior cells (shapely ``polygonize`` of the noded walls), square metres: the
+  free space the walls enclose, measured on the walls (for an image map, about its free
+  pixels).
 * ``loops``: the number of independent loops of the free space (its first Betti number):
   interior components minus the Euler number of the interior (8-connected foreground,
   4-connected holes), i.e. the number of wall islands a path can go around.
 * ``dead_ends``: end points of the interior's skeleton after pruning spurs (see
   :func:`count_dead_ends`); a room with one door counts as one dead end.
-* passages (:func:`passage_report`): a square of 2 x 2 cells (0.5 m), moved one cell at a time
-  along the axes, must reach every part of the interior.
-* ``unreachable``: interior components that hold no start location (sealed pockets; an
-  episode from any start never sees them).
+* **passages** (:func:`passage_report`, :func:`narrow_places`): a square of 2 x 2 cells
+  (0.5 m), moved one cell at a time along the axes, must reach every part of each interior
+  component. Where it cannot (a passage narrower than two cells, a slit one cell wide),
+  the robot's conservative map may never open the way, and what lies beyond may stay
+  unexplored: each such place is listed (``narrow``).
+* **pockets** (``pockets``): interior components that hold no start location; an episode
+  from any start never sees them. Each is listed once, here only.
 * ``grid_gaps`` (:func:`grid_gaps`): where the raster and the geometry disagree because a
   gap between walls is narrower than the grid can represent: a free face of the walls whose
   interior the raster splits into several components (a door the cells close), and interior
-  components that lie in no closed face (an opening in the outer wall that the cells close).
+  components that lie in no closed face (an opening in the outer wall that the cells
+  close) unless they are pockets, listed as such.
 """
 
 from __future__ import annotations
@@ -53,20 +60,25 @@ class PassageReport:
     ----------
     core_components : int
         4-connected components of the *core*: the union of all 2 x 2 blocks of interior
-        cells. One when a 2 x 2-cell square sliding along the axes reaches all of the core.
+        cells. One per interior component when a 2 x 2-cell square sliding along the axes
+        reaches all of its core.
     stranded_cells : int
         Interior cells that neither lie in the core nor touch it (8-neighbourhood): places
         the square cannot come next to, such as slits one cell wide.
+    cut_off : int
+        Core components beyond the first in each interior component: parts reached only
+        through a passage narrower than two cells (a pocket is no narrow passage).
 
     """
 
     core_components: int
     stranded_cells: int
+    cut_off: int = 0
 
     @property
     def ok(self) -> bool:
-        """True when the core is one component and no interior cell is stranded."""
-        return self.core_components == 1 and self.stranded_cells == 0
+        """True when no part is cut off by a narrow passage and no cell is stranded."""
+        return self.cut_off == 0 and self.stranded_cells == 0
 
 
 @dataclass(frozen=True)
@@ -109,8 +121,11 @@ class MapInfo:
     loops: int
     dead_ends: int
     passages: PassageReport
-    unreachable: tuple[Region, ...] = ()
+    pockets: tuple[Region, ...] = ()
     grid_gaps: tuple[Region, ...] = ()
+    narrow: tuple[Region, ...] = ()
+    """Where the passage rule fails: parts cut off by a passage narrower than two cells
+    (``parts`` 2) and groups of stranded cells (``parts`` 1); see :func:`narrow_places`."""
 
     def to_mapping(self) -> dict[str, Any]:
         """Return plain data (for JSON)."""
@@ -122,6 +137,9 @@ def map_info(world: World, starts: NDArray[np.int64] | None = None) -> MapInfo:
     xmin, ymin, xmax, ymax = world.walls.bbox
     interior = world.interior
     n_comp = int(label(interior, connectivity=2).max())
+    pockets = unreachable_components(world, starts) if starts is not None else ()
+    listed = {r.xy_m for r in pockets}
+    gaps = tuple(r for r in grid_gaps(world) if r.parts > 1 or r.xy_m not in listed)
     return MapInfo(
         name=world.walls.name,
         n_segments=len(world.walls),
@@ -136,8 +154,9 @@ def map_info(world: World, starts: NDArray[np.int64] | None = None) -> MapInfo:
         loops=count_loops(interior),
         dead_ends=count_dead_ends(interior, world.frame.cell_size),
         passages=passage_report(interior),
-        unreachable=unreachable_components(world, starts) if starts is not None else (),
-        grid_gaps=grid_gaps(world),
+        pockets=pockets,
+        grid_gaps=gaps,
+        narrow=narrow_places(world),
     )
 
 
@@ -253,13 +272,50 @@ def passage_report(interior: NDArray[np.bool_]) -> PassageReport:
     >>> g[2:4, 4] = True; passage_report(g).ok
     True
     >>> g[3, 4] = False; passage_report(g)
-    PassageReport(core_components=2, stranded_cells=0)
+    PassageReport(core_components=2, stranded_cells=0, cut_off=1)
 
     """
-    core = ndimage.binary_opening(interior, structure=np.ones((2, 2), dtype=bool))
+    core, stranded, cut = _passage_masks(interior)
     n_core = int(label(core, connectivity=1).max())
-    near = ndimage.binary_dilation(core, structure=np.ones((3, 3), dtype=bool))
-    return PassageReport(core_components=n_core, stranded_cells=int((interior & ~near).sum()))
+    return PassageReport(
+        core_components=n_core, stranded_cells=int(stranded.sum()), cut_off=len(cut)
+    )
+
+
+def _passage_masks(
+    interior: NDArray[np.bool_],
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_], list[NDArray[np.bool_]]]:
+    """Return the core, the stranded cells and the cut-off core parts of ``interior``.
+
+    A cut-off part is a 4-connected core component other than the largest of its interior
+    component (8-connected), with the interior cells next to it.
+    """
+    core = ndimage.binary_opening(interior, structure=np.ones((2, 2), dtype=bool))
+    eight = np.ones((3, 3), dtype=bool)
+    near = ndimage.binary_dilation(core, structure=eight)
+    comp = label(interior, connectivity=2)
+    parts = label(core, connectivity=1)
+    cut = []
+    for k in range(1, int(comp.max()) + 1):
+        ids, sizes = np.unique(parts[(comp == k) & core], return_counts=True)
+        for i in ids[np.argsort(-sizes, kind="stable")][1:]:
+            grown = ndimage.binary_dilation(parts == i, structure=eight)
+            cut.append(grown & interior)
+    return core, interior & ~near, cut
+
+
+def narrow_places(world: World) -> tuple[Region, ...]:
+    """Return where the passage rule fails, as regions: cut-off parts, then stranded cells.
+
+    A cut-off part (``parts`` 2) is reached only through a passage narrower than two cells;
+    a group of stranded cells (8-connected, ``parts`` 1) is a slit or corner that a 2 x 2
+    square cannot come next to. The robot's conservative map may never open either.
+    """
+    _core, stranded, cut = _passage_masks(world.interior)
+    out = [_region(world, m, 2) for m in cut]
+    groups = label(stranded, connectivity=2)
+    out += [_region(world, groups == k) for k in range(1, int(groups.max()) + 1)]
+    return tuple(out)
 
 
 def free_area_m2(world: World) -> float:
@@ -388,6 +444,7 @@ __all__ = [
     "free_area_m2",
     "grid_gaps",
     "map_info",
+    "narrow_places",
     "passage_report",
     "unreachable_components",
 ]

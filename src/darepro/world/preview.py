@@ -12,14 +12,15 @@ from darepro.config import EpisodeConfig
 from darepro.world.maps import import_raster
 from darepro.world.raster import RasterOptions, is_raster_path
 from darepro.world.starts import start_cells
-from darepro.world.truth import build_world
+from darepro.world.truth import World, build_world
 
 
-def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = None) -> Path:
-    """Draw ``path`` to ``out``; return ``out``.
+def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = None) -> World:
+    """Draw ``path`` to ``out``; return the world drawn (its walls carry the map's notes).
 
-    For an image map two panels: the image with the imported walls in red and the interior
-    tinted, and the simulator's world in Fig. 3 style; for a CSV map the world alone.
+    For an image map two panels: the image with the imported walls in red and its free area
+    tinted, titled with that free area, and the simulator's world in Fig. 3 style, titled
+    with its interior; for a CSV map the world alone.
     """
     from darepro.analysis.fig_maps import draw_map
     from darepro.world import load_world
@@ -53,13 +54,13 @@ def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = 
         ax.set_aspect("equal")
         ax.set_title(
             f"{Path(path).name}: {w} x {h} px of {res:g} m, {len(seg)} segments, "
-            f"interior {imp.interior_area_m2:.0f} m²",
+            f"free area {imp.free_area_m2:.0f} m² (tinted)",
             fontsize=8,
         )
     ax2 = fig.add_subplot(1, panels, panels)
     draw_map(ax2, world, starts, example=0, window_m=cfg.prediction.window_m)
     ax2.set_title(
-        f"world: {world.interior_area_m2:.0f} m² interior in {cfg.grid.cell_size_m:g} m cells, "
+        f"world: interior {world.interior_area_m2:.0f} m² in {cfg.grid.cell_size_m:g} m cells, "
         f"{len(starts)} starts",
         fontsize=8,
     )
@@ -67,4 +68,4 @@ def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = 
     target.parent.mkdir(parents=True, exist_ok=True)
     meta = {"Software": None} if target.suffix.lower() == ".png" else {"Creator": "darepro"}
     fig.savefig(target, dpi=150, metadata=meta)
-    return target
+    return world

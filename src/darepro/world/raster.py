@@ -20,6 +20,17 @@ from scipy import ndimage
 
 from darepro.config import GridConfig
 from darepro.errors import ConfigError, MapFileError, short_repr
+from darepro.world.leaks import (
+    LEAK_PROBE_M,
+    MAX_CLOSE_GAPS_PX,
+    MAX_CLOSE_SHARE,
+    Closure,
+    Gap,
+    leak_gaps,
+    leak_notes,
+    measure_closure,
+    refuse_closure,
+)
 from darepro.world.mapfile import WallMap
 from darepro.world.mapserver import (
     DEFAULT_FREE_THRESH,
@@ -48,6 +59,9 @@ __all__ = [
     "DEFAULT_OCCUPIED_THRESH",
     "FREE",
     "IMAGE_SUFFIXES",
+    "LEAK_PROBE_M",
+    "MAX_CLOSE_GAPS_PX",
+    "MAX_CLOSE_SHARE",
     "MAX_RESOLUTION_M",
     "MIN_RESOLUTION_M",
     "MODES",
@@ -55,6 +69,7 @@ __all__ = [
     "UNKNOWN",
     "YAML_KEYS",
     "YAML_SUFFIXES",
+    "Closure",
     "Gap",
     "OccupancyRaster",
     "RasterImport",
@@ -79,14 +94,8 @@ HATCH_M = 0.2
 """Spacing of the hatch lines drawn across solid islands, below the 0.25 m grid cell, so
 that no free cell of the simulator's raster is enclosed inside an island."""
 
-LEAK_PROBE_M = 1.0
-"""Gaps up to this width through which the interior reaches the image's edge are located
-and named (a door-sized opening in an outer wall); ``--close-gaps`` closes them."""
-
 MAX_CLOSE_GAPS_M = 10.0
-"""Widest gap ``--close-gaps`` closes, metres."""
-MAX_CLOSE_GAPS_PX = 1000
-"""Widest gap ``--close-gaps`` closes, pixels (the closing pads the image by as many)."""
+"""Widest gap ``--close-gaps`` closes, metres (in pixels: :data:`MAX_CLOSE_GAPS_PX`)."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +116,10 @@ class RasterOptions:
     close_gaps_m : float
         Close gaps in the walls up to this width, metres; 0 (default) closes none (a gap up
         to 1 m through which the interior reaches the image's edge is named in a note; the
-        map opens, the image's edge bounding the world).
+        map opens, the image's edge bounding the world). A closure that would remove more
+        than :data:`MAX_CLOSE_SHARE` of the interior is refused (:mod:`darepro.world.leaks`).
+    force_close_gaps : bool
+        Close them even when that removes more than :data:`MAX_CLOSE_SHARE` of the interior.
     interior_at : tuple of float or None
         A point (metres) inside the interior; default: the free region of the map's start
         locations (``NAME.starts.csv`` beside it), else the largest one.
@@ -123,6 +135,7 @@ class RasterOptions:
     min_obstacle_m2: float = MIN_OBSTACLE_M2
     close_gaps_m: float = 0.0
     interior_at: tuple[float, float] | None = None
+    force_close_gaps: bool = False
     grid: GridConfig = field(default_factory=GridConfig)
 
     def __post_init__(self) -> None:
@@ -241,24 +254,6 @@ def read_raster(path: str | Path, options: RasterOptions | None = None) -> Occup
     )
 
 
-@dataclass(frozen=True)
-class Gap:
-    """A gap in a map's walls through which the interior leaked."""
-
-    x_m: float
-    y_m: float
-    width_m: float
-    rows: tuple[int, int]
-    cols: tuple[int, int]
-
-    def describe(self) -> str:
-        """One phrase: where the gap is and how wide."""
-        return (
-            f"x={self.x_m:.2f}, y={self.y_m:.2f} m ({self.width_m:.2f} m wide; image rows "
-            f"{self.rows[0]}-{self.rows[1]}, columns {self.cols[0]}-{self.cols[1]})"
-        )
-
-
 @dataclass(frozen=True, eq=False)
 class RasterImport:
     """The result of :func:`raster_walls`.
@@ -283,6 +278,12 @@ class RasterImport:
     edge_m : float
         Length of the image's edge that the interior reaches, metres: there the edge of the
         image is the edge of the world, as in map_server.
+    closure : Closure or None
+        What closing the gaps does: the closure made (``gaps_closed``), else the one that
+        would close ``leaks`` (what it would remove), else None.
+    interior_m2 : float
+        The interior as the simulator's cells hold it (the free pixels whose centre lies in
+        an interior cell), square metres.
 
     """
 
@@ -295,30 +296,20 @@ class RasterImport:
     gaps_closed: list[Gap] = field(default_factory=list)
     leaks: list[Gap] = field(default_factory=list)
     edge_m: float = 0.0
+    closure: Closure | None = None
+    interior_m2: float = 0.0
 
     @property
-    def interior_area_m2(self) -> float:
-        """Area of the interior pixels, square metres."""
+    def free_area_m2(self) -> float:
+        """The free area the walls enclose: the interior's free pixels, square metres."""
         return float(self.interior.sum()) * self.raster.resolution_m**2
 
     def notes(self) -> list[str]:
-        """Return what a user should know about the interior's bounds, one line each (or none)."""
-        out = []
-        if self.leaks:
-            widest = max(g.width_m for g in self.leaks)
-            out.append(
-                f"{self.raster.path}: the interior reaches the edge of the image through "
-                f"{len(self.leaks)} gap(s) in its walls: "
-                + "; ".join(g.describe() for g in self.leaks)
-                + f"; the image's edge bounds the world there (--close-gaps {widest:.2f} "
-                "closes them)"
-            )
-        elif self.edge_m > 0:
-            out.append(
-                f"{self.raster.path}: the interior reaches the edge of the image along "
-                f"{self.edge_m:.2f} m; the image's edge bounds the world there, as in map_server"
-            )
-        return out
+        """Return what a user should know about the interior's bounds, one line each (or none).
+
+        The same lines are :attr:`walls`' ``notes``, which every command prints.
+        """
+        return list(self.walls.notes)
 
 
 def raster_walls(
@@ -342,11 +333,14 @@ def raster_walls(
        pixels behind it that lie nearer another component's cells, or farther than that
        from any free cell, are left out, a wall drawn between; those left in hold no free
        cell of the simulator (a thin strip outside a wall may keep a wall of its own).
-    4. *Leaks*: where the interior reaches the image's edge through gaps up to
-       :data:`LEAK_PROBE_M` wide (found by closing the non-interior pixels, and leading to
-       free cells), they are named (:attr:`RasterImport.leaks`); with
-       ``options.close_gaps_m > 0`` every such gap up to that width is closed instead (the
-       pixels on the interior's side become wall) and the interior judged again.
+    4. *Leaks* (:mod:`darepro.world.leaks`): where the interior reaches the image's edge
+       through gaps up to :data:`LEAK_PROBE_M` wide (found by closing the non-interior
+       pixels, and leading to free cells; those narrower than a cell are SLAM noise the
+       cells close, not named), they are named (:attr:`RasterImport.leaks`) with what
+       closing them would remove; with ``options.close_gaps_m > 0`` every such gap up to
+       that width is closed instead (the pixels on the interior's side become wall) and
+       the interior judged again, unless that removes more than :data:`MAX_CLOSE_SHARE`
+       of it (refused without ``options.force_close_gaps``).
     5. *Walls*: the edges between interior and non-interior pixels, exact pixel
        boundaries, with collinear neighbouring edges merged into one segment. Islands of
        non-interior pixels inside the interior (pillars, furniture) are also hatched every
@@ -357,6 +351,9 @@ def raster_walls(
     MapFileError
         Naming the file: no free pixel or no free cell of the simulator, ``interior_at``
         outside the image, not free, or in free space narrower than a cell.
+    ConfigError
+        A ``close_gaps_m`` that would remove more than :data:`MAX_CLOSE_SHARE` of the
+        interior, without ``force_close_gaps`` (naming the area).
 
     """
     opts = options or RasterOptions()
@@ -385,22 +382,35 @@ def raster_walls(
     region, core = _grid_region(raster, free, points, opts)
     gaps: list[Gap] = []
     leaks: list[Gap] = []
+    closure: Closure | None = None
+    cell = opts.grid.cell_size_m
     if _touches_edge(region):
         width = opts.close_gaps_m if opts.close_gaps_m > 0 else LEAK_PROBE_M
-        found, inner = _leak_gaps(raster, region, core, width, points)
+        found, inner = leak_gaps(raster, region, core, width, points, cell)
         if found and opts.close_gaps_m > 0 and inner is not None:
-            gaps = found
-            region, core = _grid_region(raster, inner, points, opts)
-        else:
+            sealed, sealed_core = _grid_region(raster, inner, points, opts)
+            closure = measure_closure(raster, opts.close_gaps_m, found, core, sealed_core)
+            if not closure.small and not opts.force_close_gaps:
+                raise refuse_closure(raster.path, closure)
+            gaps, region, core = found, sealed, sealed_core
+        elif found:
             leaks = found
+            closure = _what_closing_removes(raster, region, core, found, points, opts)
     edge_px = (
         int(region[0].sum() + region[-1].sum() + region[:, 0].sum() + region[:, -1].sum())
         if _touches_edge(region)
         else 0
     )
+    notes = leak_notes(
+        raster.path,
+        leaks,
+        edge_px * res,
+        closure if leaks else None,
+        closure if gaps else None,
+    )
     segments, n_boundary, n_hatch = _walls_of(raster, region)
     return RasterImport(
-        walls=WallMap(segments, name=raster.path),
+        walls=WallMap(segments, name=raster.path, notes=tuple(notes)),
         interior=region,
         raster=raster,
         n_boundary=n_boundary,
@@ -409,7 +419,30 @@ def raster_walls(
         gaps_closed=gaps,
         leaks=leaks,
         edge_m=edge_px * res,
+        closure=closure,
+        interior_m2=float(core.sum()) * res * res,
     )
+
+
+def _what_closing_removes(
+    raster: OccupancyRaster,
+    region: NDArray[np.bool_],
+    core: NDArray[np.bool_],
+    leaks: list[Gap],
+    points: list[tuple[int, int]],
+    opts: RasterOptions,
+) -> Closure | None:
+    """Measure the closure ``--close-gaps W`` would make, ``W`` the widest of ``leaks``.
+
+    It is the very closure that option makes (the same gaps found at ``W``, sealed, the
+    interior judged again), so what a note says it removes is what it would remove.
+    """
+    width = max(g.width_m for g in leaks)
+    found, inner = leak_gaps(raster, region, core, width, points, opts.grid.cell_size_m)
+    if not found or inner is None:
+        return None
+    _, closed_core = _grid_region(raster, inner, points, opts)
+    return measure_closure(raster, width, found, core, closed_core)
 
 
 _FOUR = ndimage.generate_binary_structure(2, 1)
@@ -541,87 +574,6 @@ def _grid_region(
             "room",
         )
     return np.asarray(region), np.asarray(core)
-
-
-def _closing(solid: NDArray[np.bool_], g: int) -> NDArray[np.bool_]:
-    """Solid pixels closed with a (g + 1)-pixel square: gaps up to g pixels wide filled."""
-    pad = g + 1
-    s = np.pad(solid.astype(np.uint8), pad)
-    closed = ndimage.minimum_filter(ndimage.maximum_filter(s, size=g + 1), size=g + 1)
-    return np.asarray(closed[pad:-pad, pad:-pad].astype(bool) | solid)
-
-
-def _leak_gaps(
-    raster: OccupancyRaster,
-    region: NDArray[np.bool_],
-    core: NDArray[np.bool_],
-    width: float,
-    points: list[tuple[int, int]],
-) -> tuple[list[Gap], NDArray[np.bool_] | None]:
-    """Find the gaps up to ``width`` through which the interior reaches the image's edge.
-
-    The non-interior pixels are closed with ``width``; the interior's part that holds the
-    start points (else its largest part) is the inside, the parts that reach the edge and
-    hold free cells (core pixels) the outside. Returns the gaps between them and the
-    interior with the gaps sealed on the inside, or ``([], None)`` when the inside itself
-    reaches the edge (a floor that runs out of the image is no gap).
-    """
-    res = raster.resolution_m
-    g = max(1, math.ceil(width / res - 1e-9))
-    if g > MAX_CLOSE_GAPS_PX:
-        raise ConfigError(
-            f"--close-gaps: {width:g} m is {g} pixels at {res:g} m per pixel; expected at most "
-            f"{MAX_CLOSE_GAPS_PX} pixels"
-        )
-    closed = _closing(~region, g)
-    added = closed & region
-    parts, n = ndimage.label(region & ~closed, structure=_FOUR)
-    if n == 0:
-        return [], None
-    edge = np.unique(np.concatenate([parts[0], parts[-1], parts[:, 0], parts[:, -1]]))
-    edge = edge[edge > 0]
-    with_core = np.bincount(parts[core], minlength=n + 1) > 0
-    inner_ids = np.unique([int(parts[r, c]) for r, c in points])
-    inner_ids = inner_ids[inner_ids > 0]
-    if inner_ids.size == 0:
-        sizes = np.bincount(parts.ravel(), minlength=n + 1)
-        sizes[0] = 0
-        inner_ids = np.array([int(np.argmax(sizes))])
-    if np.isin(inner_ids, edge).any():
-        return [], None
-    out_ids = edge[with_core[edge]]
-    if out_ids.size == 0:
-        return [], None
-    inner = np.isin(parts, inner_ids)
-    outside = np.isin(parts, out_ids)
-    grow = ndimage.binary_dilation
-    alabels, _ = ndimage.label(added, structure=_EIGHT)
-    near_in = np.unique(alabels[grow(inner, _FOUR) & added])
-    near_out = np.unique(alabels[grow(outside, _FOUR) & added])
-    leaking = np.intersect1d(near_in, near_out)
-    leaking = leaking[leaking > 0]
-    seal = np.isin(alabels, leaking) & grow(inner, _FOUR)
-    gaps = []
-    for k in leaking.tolist():
-        rr, cc = np.nonzero(seal & (alabels == k))
-        if rr.size == 0:
-            continue
-        x, y = raster.pixel_center_m(int(round(rr.mean())), int(round(cc.mean())))
-        extent = max(int(rr.max() - rr.min()), int(cc.max() - cc.min())) + 1
-        gaps.append(
-            Gap(
-                x_m=x,
-                y_m=y,
-                width_m=extent * res,
-                rows=(int(rr.min()), int(rr.max())),
-                cols=(int(cc.min()), int(cc.max())),
-            )
-        )
-    if not gaps:
-        return [], None
-    sealed, _ = ndimage.label(region & ~seal, structure=_FOUR)
-    keep = np.unique(sealed[inner])
-    return gaps, np.isin(sealed, keep[keep > 0])
 
 
 def _runs(
