@@ -39,7 +39,8 @@ def _notes(err: str) -> list[str]:
 
 
 def _interior(path: Path, *flags: str) -> float:
-    opts = RasterOptions(close_gaps_m=float(flags[0]) if flags else 0.0, force_close_gaps=True)
+    width = float(flags[0]) if flags else 0.0
+    opts = RasterOptions(close_gaps_m=width, force_close_gaps=width > 0)
     return load_world(path, EpisodeConfig(), raster=opts).interior_area_m2
 
 
@@ -94,6 +95,8 @@ def test_a_closure_of_doors_is_refused_naming_the_area_unless_forced(maps, capsy
     after = float(re.search(r"interior_area_m2\s+([0-9.]+)", out).group(1))
     assert after == pytest.approx(before - float(area.group(1)), rel=0.02)
     assert "(--force-close-gaps)" in _notes(err)[0]
+    assert main(["map-info", str(maps["office"]), "--force-close-gaps"]) == 2
+    assert "--force-close-gaps: only used with --close-gaps W" in capsys.readouterr().err
 
 
 def test_every_command_prints_the_same_notes_once(maps, tmp_path, capsys):

@@ -58,7 +58,7 @@ def test_a_bad_config_is_rejected_when_the_workflow_loads(tmp_path):
     proc = _run(["-n", "--cores", "1", "--configfile", str(bad)], tmp_path)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0
-    assert "0 is less than the minimum of 1" in out and "'starts'" in out
+    assert f"darepro: error: {bad}:1: config.starts: 0 is less than the minimum of 1" in out
 
 
 def test_committed_results_do_not_stop_a_fresh_clone_from_running(fresh_clone):

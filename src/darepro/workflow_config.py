@@ -50,7 +50,9 @@ def check_workflow_config(
     config : mapping
         Snakemake's merged config.
     files : iterable of path
-        The config files it was read from (``workflow.configfiles``).
+        The config files it was read from, in order of precedence, lowest first (the
+        ``configfile:`` directives, then ``--configfile``'s files): an error names the last
+        one that sets the key.
     schema, user_schema : path
         The JSON Schemas (YAML) of the config and of its ``user_experiment`` section.
 

@@ -29,10 +29,15 @@ def config_error(message):
     sys.exit(1)
 
 
+# The config files in order of precedence, lowest first: the Snakefiles' configfile:
+# directives (in order), then --configfile's files, which Snakemake merges over them.
+_given = [str(f) for f in workflow.overwrite_configfiles]
+_files = [f for f in map(str, workflow.configfiles) if f not in _given] + _given
+
 try:
     check_workflow_config(
         config,
-        workflow.configfiles,
+        _files,
         ROOT / "workflow" / "schemas" / "config.schema.yaml",
         ROOT / "workflow" / "schemas" / "user.schema.yaml",
     )

@@ -157,6 +157,8 @@ class RasterOptions:
             raise ConfigError(
                 f"--close-gaps: {v!r}; expected a width from 0 to {MAX_CLOSE_GAPS_M:g} m"
             )
+        if self.force_close_gaps and self.close_gaps_m == 0:
+            raise ConfigError("--force-close-gaps: only used with --close-gaps W (metres)")
         if self.interior_at is not None and (
             len(self.interior_at) != 2 or not all(math.isfinite(v) for v in self.interior_at)
         ):
