@@ -53,13 +53,16 @@ def test_missing_file(tmp_path):
 
 
 def test_failed_write_leaves_nothing(tmp_path, monkeypatch):
-    import darepro.world.mapfile as mf
+    import errno
+
+    import darepro.outputs as outputs
+    from darepro.errors import OutputError
 
     def boom(*a, **k):
-        raise OSError("disk full")
+        raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(mf.os, "replace", boom)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(outputs.os, "replace", boom)
+    with pytest.raises(OutputError, match=r"m\.csv: no space left on the device; nothing was"):
         write_segments(tmp_path / "m.csv", np.zeros((1, 4)) + [0, 0, 1, 1])
     assert list(tmp_path.iterdir()) == []
 

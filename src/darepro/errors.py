@@ -25,6 +25,10 @@ _REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 4
 class DareproError(Exception):
     """Base class of all errors caused by bad input to darepro."""
 
+    def lines(self) -> list[str]:
+        """Return the message, one line per problem (the CLI prefixes each)."""
+        return str(self).splitlines() or [type(self).__name__]
+
 
 class MapFileError(DareproError):
     """A wall-segment map file could not be read.
@@ -78,6 +82,21 @@ class PlannerError(DareproError):
     The plugin's own exception is its ``__cause__``; ``DAREPRO_TRACEBACK=1`` (or
     ``darepro --traceback``) prints its whole traceback.
     """
+
+
+class OutputError(DareproError):
+    """An output cannot be written: a bad path, a live run writing it, a full disk.
+
+    Parameters
+    ----------
+    problems : list of str
+        One line each (``darepro.outputs.check_outputs`` reports every bad output at once).
+
+    """
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = list(problems)
+        super().__init__("\n".join(self.problems))
 
 
 class OutOfMemoryError(DareproError):

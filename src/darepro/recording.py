@@ -40,10 +40,10 @@ millisecond), as much as a whole simulator step.
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
-import secrets
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,14 +51,21 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+from numpy.typing import ArrayLike, NDArray
+
+# Rerun's own log lines are off unless RUST_LOG asks for them: a failed file write (a full
+# disk, ulimit -f) takes several of them, and darepro reports it itself in one line naming
+# the file and the limit (open_recording). Rerun reads RUST_LOG once, when it loads.
+os.environ.setdefault("RUST_LOG", "off")
+
 import rerun as rr
 import rerun.blueprint as rrb
-from numpy.typing import ArrayLike, NDArray
 
 from darepro import __version__
 from darepro.config import EpisodeConfig, from_mapping, spec, to_mapping
-from darepro.errors import DareproError
+from darepro.errors import DareproError, OutputError
 from darepro.grid import UNKNOWN, GridFrame
+from darepro.outputs import Output, Staged, check_outputs
 from darepro.results import result_document
 from darepro.sim.episode import Episode, EpisodeResult, StepRecord
 from darepro.sim.planners import Decision
@@ -783,20 +790,17 @@ def _time_columns(steps: ArrayLike, distance_mm: ArrayLike) -> list[rr.TimeColum
 def check_record_path(path: str | Path, what: str = "--record") -> Path:
     """Return ``path`` if a recording can be written there, else raise :class:`RecordingError`.
 
-    The name must end in ``.rrd``, must not be a directory, and its directory must exist or
-    be creatable; and the ``RERUN`` environment variable must not turn Rerun off (Rerun would
-    then silently write nothing).
+    The name must end in ``.rrd`` and must not be a folder, its folder must be creatable and
+    writable (:func:`darepro.outputs.check_outputs`), and the ``RERUN`` environment variable
+    must not turn Rerun off (Rerun would then silently write nothing).
     """
     p = Path(path)
     if p.suffix != ".rrd":
         raise RecordingError(f"{what}: {str(p)!r} must end in .rrd (a Rerun recording)")
-    if p.is_dir():
-        raise RecordingError(f"{what}: {str(p)!r} is a directory; expected a file name")
-    parent = p.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise RecordingError(f"{what}: cannot create {str(p)!r}: {str(parent)!r} is not writable")
+    try:
+        check_outputs([Output(what, p)])
+    except OutputError as exc:
+        raise RecordingError(str(exc)) from None
     if rerun_disabled_by_environment():
         raise RecordingError(
             f"{what}: the environment sets RERUN={os.environ['RERUN']!r}, which makes Rerun "
@@ -815,40 +819,73 @@ def open_recording(
     path: str | Path,
     blueprint: rrb.Blueprint | None = None,
     what: str = "--record",
+    staged: Staged | None = None,
 ) -> Iterator[rr.RecordingStream]:
     """Open a Rerun file stream that becomes ``path`` only when the block ends normally.
 
-    The stream writes to a hidden temporary file beside ``path`` (``.NAME.rrd.XXXX.part``);
-    on success it is closed and renamed to ``path``, on any exception it is removed, so a
-    file named ``path`` is always complete. A process killed outright leaves at most the
-    ``.part`` file.
+    The stream writes to a hidden temporary file beside ``path``, ``.NAME.rrd.OWNER.XXXX.part``
+    (a :class:`darepro.outputs.Staged` file, locked by this process: another run never takes
+    it for a killed run's leftover); on success it is flushed, closed and renamed to
+    ``path``, on any exception it is removed, so a file named ``path`` is always complete. A
+    process killed outright leaves at most the ``.part`` file, which the next run of the
+    same recording removes. With ``staged`` (a file :func:`darepro.outputs.claim` staged when
+    the run began) the stream writes there and the caller renames it
+    (:func:`darepro.outputs.commit_together`).
 
     Raises
     ------
     RecordingError
-        For a bad path, or when ``RERUN=off`` in the environment would make Rerun silently
-        write nothing.
+        For a bad path, when ``RERUN=off`` in the environment would make Rerun silently
+        write nothing, or when Rerun could not write the file (a full disk, ``ulimit -f``:
+        the message names the limit; the previous recording stays as it was).
 
     """
     p = check_record_path(path, what)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.parent / f".{p.name}.{secrets.token_hex(6)}.part"  # Rerun creates it
+    own = staged is None
+    part = staged if staged is not None else Staged(p, what, suffix=".part")
     stream = rr.RecordingStream(APPLICATION_ID, send_properties=False)
     try:
         if not stream.is_enabled():  # type: ignore[misc]
             raise RecordingError(f"{what}: Rerun is disabled; cannot write {str(p)!r}")
-        stream.save(tmp, default_blueprint=blueprint if blueprint is not None else map_blueprint())
+        bp = blueprint if blueprint is not None else map_blueprint()
+        stream.save(part.path, default_blueprint=bp)  # Rerun truncates the staged file
         yield stream
-        stream.flush()
+        try:
+            stream.flush()
+        except RuntimeError as exc:  # Rerun's file writer stopped: the write failed
+            failure = _write_failure(part.path, exc)
+            raise RecordingError(str(part.error("cannot write", failure))) from None
         stream.disconnect()
-        if tmp.stat().st_size == 0:
+        if part.path.stat().st_size == 0:
             raise RecordingError(f"{what}: Rerun wrote nothing to {str(p)!r}")
-        os.replace(tmp, p)
+        if own:
+            part.commit()
     except BaseException:
         with contextlib.suppress(Exception):
             stream.disconnect()
-        tmp.unlink(missing_ok=True)
+        part.discard()
         raise
+
+
+def _write_failure(path: Path, exc: RuntimeError) -> OSError:
+    """Return the ``OSError`` that most likely stopped Rerun's file writer on ``path``.
+
+    Rerun says only that its writer stopped; the file's size against ``ulimit -f``, and the
+    free space of its file system, tell which limit it met.
+    """
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    try:
+        size = path.stat().st_size
+        free = os.statvfs(path.parent).f_bavail * os.statvfs(path.parent).f_frsize
+    except OSError:
+        size, free = 0, 1 << 40
+    if soft != resource.RLIM_INFINITY and size >= soft:
+        return OSError(errno.EFBIG, "File too large")
+    if free < 1 << 20:
+        return OSError(errno.ENOSPC, "No space left on device")
+    return OSError(errno.EIO, f"Rerun's file writer stopped ({exc})")
 
 
 def record_episode(
@@ -859,6 +896,7 @@ def record_episode(
     start_index: int | None = None,
     prediction_map: str | None = None,
     what: str = "--record",
+    staged: Staged | None = None,
 ) -> EpisodeResult:
     """Run ``episode`` to the end, recording it to ``path`` (see :func:`open_recording`).
 
@@ -873,6 +911,9 @@ def record_episode(
         Further observers of every step (a progress bar, ...).
     start_index, prediction_map
         Stored in the recording's result metadata, as in ``result.json``.
+    staged : Staged, optional
+        Write into this staged file and leave the rename to the caller (see
+        :func:`open_recording`); it is discarded when ``settings.enabled`` is false.
 
     Returns
     -------
@@ -882,12 +923,14 @@ def record_episode(
     cfg = settings or RecordingConfig()
     obs = list(observers)
     if not cfg.enabled:
+        if staged is not None:
+            staged.discard()
         for record in episode.run():
             for o in obs:
                 o(record)
         assert episode.result is not None
         return episode.result
-    with open_recording(path, what=what) as stream:
+    with open_recording(path, what=what, staged=staged) as stream:
         c = episode.config
         where = f"start {start_index}" if start_index is not None else f"cell {episode.start}"
         title = f"{c.planner.name} on {episode.world.walls.name}, {where}, seed {c.seed}"

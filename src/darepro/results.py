@@ -9,11 +9,9 @@ file, byte for byte, once ``timings_s`` is removed.
 
 from __future__ import annotations
 
-import glob
 import itertools
 import json
 import math
-import tempfile
 import typing
 from pathlib import Path
 from typing import Any
@@ -21,8 +19,8 @@ from typing import Any
 from darepro import __version__
 from darepro.config import EpisodeConfig, to_mapping
 from darepro.errors import ConfigError, DareproError, short_repr
+from darepro.outputs import write_bytes_atomic
 from darepro.sim.episode import TERMINATIONS, EpisodeResult, is_explored
-from darepro.world.mapfile import write_text_atomic
 from darepro.world.truth import World
 
 RESULT_FORMAT = 1
@@ -81,9 +79,14 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
+def result_json(document: dict[str, Any]) -> bytes:
+    """Return the bytes of a result document's file (JSON, non-finite floats as strings)."""
+    return (json.dumps(_clean(document), indent=1, allow_nan=False) + "\n").encode("utf-8")
+
+
 def write_result(path: str | Path, document: dict[str, Any]) -> None:
     """Write a result document as JSON, atomically (never a half-written file)."""
-    write_text_atomic(path, json.dumps(_clean(document), indent=1, allow_nan=False) + "\n")
+    write_bytes_atomic(path, result_json(document))
 
 
 def read_result(path: str | Path) -> dict[str, Any]:
@@ -91,79 +94,6 @@ def read_result(path: str | Path) -> dict[str, Any]:
     with open(path, encoding="utf-8") as fh:
         doc: dict[str, Any] = json.load(fh)
     return doc
-
-
-def check_output_dir(path: str | Path, what: str = "--out") -> Path:
-    """Return ``path`` if a directory can be created or written there, else raise.
-
-    Checked before an episode's first step, so that a bad ``--out`` costs nothing: the path
-    must not be empty or a file, its nearest existing ancestor must be a directory, and a
-    file can be created in that directory (tried and removed at once; no other trace).
-
-    Raises
-    ------
-    ConfigError
-        Naming the option and the path.
-
-    """
-    text = str(path)
-    if not text.strip():
-        raise ConfigError(f"{what}: empty path; expected an output directory")
-    p = Path(text)
-    if p.exists() and not p.is_dir():
-        raise ConfigError(f"{what}: {text!r} is a file; expected a directory")
-    if (p / "result.json").is_dir():
-        raise ConfigError(f"{what}: {str(p / 'result.json')!r} is a directory; expected none")
-    check_writable_parent(p, what)
-    return p
-
-
-def check_writable_parent(path: Path, what: str, target: Path | None = None) -> None:
-    """Raise :class:`ConfigError` unless directory ``path`` can be created or written in.
-
-    ``target`` (default ``path``) is the file or directory named in the message.
-    """
-    anc = path
-    path = target if target is not None else path
-    while not anc.exists() and anc != anc.parent:
-        anc = anc.parent
-    if not anc.is_dir():
-        raise ConfigError(f"{what}: cannot create {str(path)!r}: {str(anc)!r} is not a directory")
-    try:
-        with tempfile.TemporaryFile(dir=anc, prefix=".darepro-probe-"):
-            pass
-    except OSError as exc:
-        raise ConfigError(
-            f"{what}: cannot create {str(path)!r}: {str(anc)!r} is not writable ({exc.strerror})"
-        ) from None
-
-
-def sweep_orphans(out: Path, record: Path | None) -> list[Path]:
-    """Remove the temporary files a killed run of the same episode left behind.
-
-    Atomic writes go through hidden temporary files beside their target
-    (``.result.json.XXXX.tmp``, and ``.NAME.rrd.XXXX.part`` for a recording); a SIGKILL
-    leaves them. Called when the same job starts again, whose outputs these are.
-
-    Returns
-    -------
-    list of Path
-        The files removed.
-
-    """
-    patterns = [Path(glob.escape(str(out))) / ".result.json.*.tmp"]
-    if record is not None:
-        patterns.append(
-            Path(glob.escape(str(record.parent))) / f".{glob.escape(record.name)}.*.part"
-        )
-    removed = []
-    for pattern in patterns:
-        for f in glob.glob(str(pattern)):
-            fp = Path(f)
-            if fp.is_file():
-                fp.unlink(missing_ok=True)
-                removed.append(fp)
-    return removed
 
 
 class ResultError(DareproError, ValueError):

@@ -547,9 +547,14 @@ def ablation_figure(table: pd.DataFrame, out: str | Path) -> None:
     )
     fig.tight_layout()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=150)
-    fig.savefig(out.with_suffix(".pdf"))
+    from darepro.outputs import figure_bytes, write_files
+
+    write_files(
+        [
+            (out, figure_bytes(fig, out, dpi=150)),
+            (out.with_suffix(".pdf"), figure_bytes(fig, out.with_suffix(".pdf"))),
+        ]
+    )
     plt.close(fig)
 
 

@@ -40,9 +40,9 @@ import numpy as np
 import pandas as pd
 
 from darepro.errors import ConfigError, DareproError
+from darepro.outputs import write_text_atomic
 from darepro.results import read_result
 from darepro.sim.planners import PlannerSpec, get_planner
-from darepro.world.mapfile import write_text_atomic
 
 FINISHED = "no_reachable_frontier"
 """The termination of an episode that explored everything it could reach."""

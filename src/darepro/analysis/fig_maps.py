@@ -27,6 +27,7 @@ from scipy import ndimage
 
 from darepro.config import EpisodeConfig
 from darepro.errors import ConfigError
+from darepro.outputs import figure_bytes, write_bytes_atomic, write_files
 from darepro.sim.lidar import first_ray_angle, scan
 from darepro.world import load_world
 from darepro.world.starts import start_cells
@@ -201,13 +202,12 @@ def fig_maps(
         frameon=False,
     )
     base = Path(out)
-    base.parent.mkdir(parents=True, exist_ok=True)
-    written = []
-    for suffix in (".png", ".pdf"):
-        target = base.with_suffix(suffix)
-        fig.savefig(target, dpi=150, metadata=_metadata(suffix))
-        written.append(target)
-    return written
+    files = [
+        (t, figure_bytes(fig, t, dpi=150, metadata=_metadata(t.suffix)))
+        for t in (base.with_suffix(".png"), base.with_suffix(".pdf"))
+    ]
+    write_files(files)
+    return [t for t, _ in files]
 
 
 def legend_handles(window_m: float, max_range_m: float, example: int = 0) -> list[Any]:
@@ -288,8 +288,8 @@ def map_picture(
     draw_map(ax, world, starts)
     ax.set_title(f"{world.walls.name}: {world.interior_area_m2:.0f} m² interior", fontsize=9)
     target = Path(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(target, dpi=150, metadata=_metadata(target.suffix.lower()))
+    picture = figure_bytes(fig, target, dpi=150, metadata=_metadata(target.suffix.lower()))
+    write_bytes_atomic(target, picture)
     return target
 
 

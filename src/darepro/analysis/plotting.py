@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import io
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from darepro.world.mapfile import write_bytes_atomic
+from darepro.outputs import figure_bytes, write_files
 
 DPI = 150
 """Resolution of the PNG files."""
@@ -67,14 +66,15 @@ def save_png_pdf(fig: Figure, out: str | Path) -> list[Path]:
     file metadata holds no dates, so a redraw gives the same bytes.
     """
     base = Path(out)
-    data = {}
-    for suffix, meta in (
-        (".png", {"Software": None}),
-        (".pdf", {"CreationDate": None, "Producer": None, "Creator": "darepro"}),
-    ):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=suffix[1:], dpi=DPI, metadata=meta)
-        data[base.with_suffix(suffix)] = buf.getvalue()
-    for path, content in data.items():
-        write_bytes_atomic(path, content)
-    return list(data)
+    files = [
+        (
+            base.with_suffix(suffix),
+            figure_bytes(fig, base.with_suffix(suffix), dpi=DPI, metadata=meta),
+        )
+        for suffix, meta in (
+            (".png", {"Software": None}),
+            (".pdf", {"CreationDate": None, "Producer": None, "Creator": "darepro"}),
+        )
+    ]
+    write_files(files)  # both or neither
+    return [p for p, _ in files]

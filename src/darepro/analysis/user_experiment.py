@@ -41,7 +41,7 @@ from darepro.analysis.table_text import (
     p_value,
 )
 from darepro.errors import ConfigError
-from darepro.world.mapfile import write_text_atomic
+from darepro.outputs import figure_bytes, write_bytes_atomic, write_text_atomic
 
 COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2"]
 
@@ -243,7 +243,8 @@ def write_user_outputs(
     figures = []
     for m in exp.maps:
         target = out / f"curves_{m}.png"
-        draw_curves(frame, exp, m).savefig(target, dpi=150, metadata={"Software": None})
+        fig = draw_curves(frame, exp, m)
+        write_bytes_atomic(target, figure_bytes(fig, target, dpi=150, metadata={"Software": None}))
         figures.append(target)
     report = [
         f"## User experiment: {exp.name}",

@@ -216,7 +216,8 @@ def _main(argv: list[str], command: str | None) -> int:
     except DareproError as exc:
         if exc.__cause__ is not None and traceback_wanted():
             traceback.print_exception(exc.__cause__, file=sys.stderr)
-        print(f"darepro: error: {exc}", file=sys.stderr)
+        for line in exc.lines():
+            print(f"darepro: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("darepro: interrupted", file=sys.stderr)

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from darepro.errors import ConfigError
-from darepro.world.mapfile import write_text_atomic
+from darepro.outputs import Output, check_outputs, write_files, write_text_atomic
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -49,6 +49,16 @@ def run(args: argparse.Namespace) -> int:
 
     if args.starts < 1:
         raise ConfigError(f"--starts: {args.starts} is out of range; expected >= 1")
+    prefix = args.out_prefix
+    check_outputs(
+        [
+            Output("--out-prefix", prefix.with_suffix(".csv")),
+            Output("--out-prefix", prefix.with_suffix(".md")),
+            Output("--figure", args.figure),
+            *[Output("--figure", args.figure.with_suffix(".pdf"))] * (args.figure.suffix != ".pdf"),
+            Output("--report", args.report),
+        ]
+    )
     envs = [e for e in args.envs.split(",") if e]
     if not envs:
         raise ConfigError(f"--envs: expected at least one environment, got {args.envs!r}")
@@ -66,9 +76,12 @@ def run(args: argparse.Namespace) -> int:
         ],
         ignore_index=True,
     )
-    prefix = args.out_prefix
-    write_text_atomic(prefix.with_suffix(".csv"), table.to_csv(index=False))
-    write_text_atomic(prefix.with_suffix(".md"), table_markdown(table))
+    write_files(
+        [
+            (prefix.with_suffix(".csv"), table.to_csv(index=False).encode("utf-8")),
+            (prefix.with_suffix(".md"), table_markdown(table).encode("utf-8")),
+        ]
+    )
     ablation_figure(table, args.figure)
     rel = os.path.relpath(args.figure, args.report.parent)
     write_text_atomic(args.report, report_section(table, rel))

@@ -63,13 +63,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def check_output_file(path: str) -> None:
-    """Refuse an empty ``--out``, a directory, or a place where no file can be created."""
-    from darepro.errors import ConfigError
-    from darepro.results import check_writable_parent
+    """Refuse an empty ``--out``, a folder, or a place where no file can be created."""
+    from darepro.outputs import Output, check_outputs
 
-    if not path.strip():
-        raise ConfigError("--out: empty path; expected a CSV file name")
-    p = Path(path)
-    if p.is_dir():
-        raise ConfigError(f"--out: {path!r} is a directory; expected a CSV file name")
-    check_writable_parent(p.parent, "--out", p)
+    check_outputs([Output("--out", path)])

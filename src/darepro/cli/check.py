@@ -60,18 +60,16 @@ def run(args: argparse.Namespace) -> int:
     )
     from darepro.analysis.experiments import load_analysis_config
     from darepro.analysis.paper import load_paper_values
-    from darepro.errors import ConfigError, UnknownNameError
-    from darepro.world.mapfile import write_text_atomic
+    from darepro.errors import UnknownNameError
+    from darepro.outputs import write_text_atomic
 
     for name in args.claim or ():
         if name not in CLAIMS:
             raise UnknownNameError("claim", name, CLAIMS)
     if args.out is not None:
-        from darepro.results import check_writable_parent
+        from darepro.outputs import Output, check_outputs
 
-        if args.out.is_dir():
-            raise ConfigError(f"--out: {str(args.out)!r} is a directory; expected a file name")
-        check_writable_parent(args.out.parent, "--out", args.out)
+        check_outputs([Output("--out", args.out)])
     config = args.config
     if config is None:
         own = args.results / "summary" / "config.yaml"

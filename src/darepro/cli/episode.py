@@ -16,13 +16,8 @@ from tqdm import tqdm
 from darepro.cli.map_options import add_map_options, raster_options, say_notes
 from darepro.config import EpisodeConfig, from_mapping, load_episode_config, to_mapping
 from darepro.errors import ConfigError, StartLocationError
-from darepro.results import (
-    check_output_dir,
-    check_writable_parent,
-    result_document,
-    sweep_orphans,
-    write_result,
-)
+from darepro.outputs import Output, Staged, check_outputs, claim, commit_together
+from darepro.results import result_document, result_json
 from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, EpisodeResult, StepRecord
 from darepro.sim.planners import get_planner, resolve_planner_config
 from darepro.world import load_world
@@ -364,17 +359,17 @@ class EpisodeJob:
     tags: dict[str, str]
 
 
-def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJob]:
-    """Return the episodes that ``args`` asks for, every input read and checked up front.
+def output_paths(args: argparse.Namespace) -> list[tuple[int | None, Path, Path | None]]:
+    """Return ``(start, out, record)`` of every episode asked for, all checked before any work.
 
     With several ``--start`` values the paths are templates: ``--out`` (and ``--record``)
-    must contain ``{start}`` so that no two episodes write the same file, and ``{start}``
-    in ``--map``, ``--prediction-map`` and ``--tag`` values is replaced too. Nothing runs,
-    and nothing is written, until every start is valid and every map has been read.
+    must contain ``{start}`` so that no two episodes write the same file. Every output is
+    checked at once (:func:`darepro.outputs.check_outputs`): a folder or file in the way, a
+    folder that cannot be written, a name too long, ``--out`` and ``--record`` on one path,
+    an output that is an input.
     """
     starts: tuple[int | None, ...] = (None,) if args.start_at is not None else args.start or (0,)
-    several = len(starts) > 1
-    if several:
+    if len(starts) > 1:
         for flag, value in (("--out", args.out), ("--record", args.record)):
             if value is not None and START not in str(value):
                 raise ConfigError(
@@ -382,6 +377,36 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
                     f"given (--start {','.join(map(str, starts))}), so that each episode "
                     "writes its own files"
                 )
+    paths = []
+    outputs = []
+    for k in starts:
+        out_text = for_start(str(args.out), k)
+        out = Path(out_text)
+        record = None
+        if args.record is not None:
+            from darepro.recording import check_record_path
+
+            record = check_record_path(for_start(str(args.record), k))
+        paths.append((k, out, record))
+        outputs.append(Output("--out", out_text, "dir", holds=("result.json",)))
+        if record is not None:
+            outputs.append(Output("--record", record))
+    inputs = [for_start(str(p), k) for k in starts for p in (args.map, args.prediction_map) if p]
+    check_outputs(outputs, inputs + ([str(args.config)] if args.config else []))
+    return paths
+
+
+def plan_jobs(
+    args: argparse.Namespace,
+    config: EpisodeConfig,
+    paths: list[tuple[int | None, Path, Path | None]] | None = None,
+) -> list[EpisodeJob]:
+    """Return the episodes that ``args`` asks for, every input read and checked up front.
+
+    ``paths`` are :func:`output_paths` (computed here when None); ``{start}`` in
+    ``--map``, ``--prediction-map`` and ``--tag`` values is replaced too. Nothing runs, and
+    nothing is written, until every start is valid and every map has been read.
+    """
     tags = parse_pairs(args.tags, "--tag")
     worlds: dict[tuple[str, str | None], World] = {}
 
@@ -393,7 +418,7 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
         return worlds[key]
 
     jobs = []
-    for k in starts:
+    for k, out, record in paths if paths is not None else output_paths(args):
         map_path = Path(for_start(str(args.map), k))
         world = world_of(map_path)
         cell, index = resolve_start(world, map_path, k, args.start_at, config)
@@ -401,13 +426,6 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
         if args.prediction_map is not None:
             pred_path = Path(for_start(str(args.prediction_map), k))
             pred_world = world_of(pred_path, world, str(map_path))
-        record = None
-        if args.record is not None:
-            from darepro.recording import check_record_path
-
-            record = check_record_path(for_start(str(args.record), k))
-            check_writable_parent(record.parent, "--record", record)
-        out = check_output_dir(for_start(str(args.out), k), "--out")
         jobs.append(
             EpisodeJob(
                 start=cell,
@@ -424,11 +442,51 @@ def plan_jobs(args: argparse.Namespace, config: EpisodeConfig) -> list[EpisodeJo
     return jobs
 
 
+@dataclass(frozen=True)
+class Claims:
+    """An episode's outputs, staged when the command starts (:func:`darepro.outputs.claim`)."""
+
+    result: Staged
+    record: Staged | None
+
+
+def claim_outputs(paths: list[tuple[int | None, Path, Path | None]]) -> list[Claims]:
+    """Stage every episode's ``result.json`` and recording; refuse if a live run writes one.
+
+    A temporary file left by a killed run of the same output is removed (and said so);
+    one whose owner still runs makes this run stop at once, with one line naming it.
+    """
+    claims: list[Claims] = []
+    try:
+        for _, out, record in paths:
+            result, removed = claim(out / "result.json", "--out")
+            claims.append(Claims(result, None))
+            if record is not None:
+                rec, more = claim(record, "--record", ".part")
+                claims[-1] = Claims(result, rec)
+                removed += more
+            for f in removed:
+                print(f"darepro: removed {f}, left by a killed run", file=sys.stderr)
+    except BaseException:
+        release(claims)
+        raise
+    return claims
+
+
+def release(claims: list[Claims]) -> None:
+    """Remove the staged files of claims not committed (an error, an interrupt)."""
+    for c in reversed(claims):  # the last made first: a directory made for several goes last
+        if c.record is not None:
+            c.record.discard()
+        c.result.discard()
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the episode, or the episodes of several starts (and record them with ``--record``)."""
     if args.planner is not None:
         get_planner(args.planner)  # an unknown name fails here, listing the valid ones
     record = recording_settings(args)
+    paths = output_paths(args)
     config = load_episode_config(
         args.config,
         seed=args.seed,
@@ -438,13 +496,17 @@ def run(args: argparse.Namespace) -> int:
     if args.sets:
         config = apply_sets(config, args.sets)
     config = resolve_planner_config(config, str(args.config or "config"))
-    jobs = plan_jobs(args, config)
-    from darepro.cli.compile_notice import say_if_compiling
+    claims = claim_outputs(paths)
+    try:
+        jobs = plan_jobs(args, config, paths)
+        from darepro.cli.compile_notice import say_if_compiling
 
-    compiling = time.perf_counter() if say_if_compiling() else None
-    for job in jobs:
-        run_job(job, config, record, args.quiet, args.start_at, compiling)
-        compiling = None  # the first episode compiled every kernel
+        compiling = time.perf_counter() if say_if_compiling() else None
+        for job, staged in zip(jobs, claims, strict=True):
+            run_job(job, config, record, args.quiet, args.start_at, compiling, staged)
+            compiling = None  # the first episode compiled every kernel
+    finally:
+        release(claims)
     return 0
 
 
@@ -455,28 +517,37 @@ def run_job(
     quiet: bool,
     start_at: str | None = None,
     compiling: float | None = None,
+    claims: Claims | None = None,
 ) -> None:
-    """Run one planned episode, write its ``result.json`` (and recording) and report it."""
-    for orphan in sweep_orphans(job.out, job.record):
-        print(f"darepro: removed {orphan}, left by a killed run", file=sys.stderr)
+    """Run one planned episode, write its ``result.json`` (and recording) and report it.
+
+    ``claims`` are the episode's staged outputs (:func:`claim_outputs`; staged here when
+    None); ``result.json`` and the recording are renamed into place together at the end.
+    """
+    if claims is None:
+        claims = claim_outputs([(job.index, job.out, job.record)])[0]
     episode = Episode(job.world, job.start, config, job.prediction_world)
     progress = Progress(job.world, disable=quiet, compiling=compiling)
     pred = str(job.prediction_map) if job.prediction_map is not None else None
     if job.record is not None:
         from darepro.recording import record_episode
 
-        record_episode(job.record, episode, record, [progress], job.index, pred)
+        record_episode(
+            job.record, episode, record, [progress], job.index, pred, staged=claims.record
+        )
     else:
         for rec in episode.run():
             progress(rec)
     assert episode.result is not None
     res = episode.result
-    write_result(
-        job.out / "result.json",
-        result_document(
-            res, job.world, job.start, config, job.index, prediction_map=pred, tags=job.tags
-        ),
+    claims.result.write_bytes(
+        result_json(
+            result_document(
+                res, job.world, job.start, config, job.index, prediction_map=pred, tags=job.tags
+            )
+        )
     )
+    commit_together([claims.record, claims.result])
     where = f"start {job.index}" if job.index is not None else f"{start_at}"
     line = f"{config.planner.name} on {job.map_path} from {where}: {summary(res, config)}"
     print(line, flush=True)

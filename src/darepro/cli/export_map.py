@@ -57,21 +57,32 @@ def output_paths(out: Path, png: bool) -> tuple[Path, str]:
 
 def run(args: argparse.Namespace) -> int:
     """Rasterise and write."""
+    from darepro.outputs import Output, check_outputs, write_files
     from darepro.world import load_map
-    from darepro.world.mapfile import write_bytes_atomic
-    from darepro.world.mapserver import check_resolution, write_map_server
+    from darepro.world.mapserver import check_resolution, map_server_files
     from darepro.world.raster import walls_to_image
     from darepro.world.starts import starts_path_for
 
     yaml_path, image_name = output_paths(args.out, args.png)
     res = check_resolution(args.resolution, "--resolution")
+    starts = starts_path_for(args.map)
+    outputs = [
+        Output("--out (the YAML)", yaml_path),
+        Output("--out (the image)", yaml_path.parent / image_name),
+    ]
+    if starts.exists():
+        outputs.append(Output("--out (its start locations)", starts_path_for(yaml_path)))
+    check_outputs(outputs, [args.map, starts])
     walls = load_map(args.map)
     img, origin = walls_to_image(walls, res)
-    starts = starts_path_for(args.map)
-    starts_text = starts.read_bytes() if starts.exists() else None
-    write_map_server(yaml_path, img, res, origin, image_name=image_name)
+    try:
+        starts_text = starts.read_bytes() if starts.exists() else None
+    except OSError as exc:
+        raise ConfigError(f"{starts}: cannot read the start locations: {exc.strerror}") from None
+    files = map_server_files(yaml_path, img, res, origin, image_name=image_name)
     if starts_text is not None:
-        write_bytes_atomic(starts_path_for(yaml_path), starts_text)
+        files.append((starts_path_for(yaml_path), starts_text))
+    write_files(files)  # the image, the YAML and the start locations: all, or none
     h, w = img.shape
     print(
         f"{args.map} -> {yaml_path} ({w} x {h} pixels of {res:g} m, {image_name}, origin "

@@ -72,14 +72,15 @@ def _origin_beside(image: Path, suffixes: tuple[str, ...]) -> tuple[Path, list[f
 def run(args: argparse.Namespace) -> int:
     """Convert, check the simulator's world and the start locations, then write."""
     from darepro.config import EpisodeConfig
-    from darepro.world.mapfile import write_bytes_atomic, write_segments
+    from darepro.outputs import Output, check_outputs, write_files
+    from darepro.world.mapfile import format_segments
     from darepro.world.maps import import_raster
     from darepro.world.mapserver import YAML_SUFFIXES, is_raster_path
     from darepro.world.starts import (
         farthest_point_starts,
         read_starts,
         starts_path_for,
-        write_starts,
+        starts_text,
     )
     from darepro.world.truth import build_world
 
@@ -87,6 +88,12 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"{args.map}: expected a .yaml, .yml, .pgm or .png map to import")
     if args.out.suffix.lower() != ".csv":
         raise ConfigError(f"--out: {str(args.out)!r}; expected a .csv file")
+    starts_in = starts_path_for(args.map)
+    starts_out = starts_path_for(args.out)
+    outputs = [Output("--out", args.out)]
+    if args.new_starts or starts_in.exists():
+        outputs.append(Output("--out (its start locations)", starts_out))
+    check_outputs(outputs, [args.map, starts_in])
     opts = raster_options(args)
     origin = origin_note(args.map, args.origin is not None)
     t0 = time.perf_counter()
@@ -99,8 +106,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.map}: the free area ({imp.free_area_m2:.2f} m²) holds no free "
             f"{cfg.grid.cell_size_m:g} m cell of the simulator"
         )
-    starts_in = starts_path_for(args.map)
-    starts_text: bytes | None = None
+    starts_bytes: bytes | None = None
     if args.new_starts:
         starts_how = "sampled"
     elif starts_in.exists():
@@ -119,16 +125,16 @@ def run(args: argparse.Namespace) -> int:
                 f"{exc}; the start locations beside {args.map} do not fit the imported map "
                 f"({hint}or pass --new-starts to sample new ones)"
             ) from None
-        starts_text = starts_in.read_bytes()
+        starts_bytes = starts_in.read_bytes()
         starts_how = f"checked and copied from {starts_in}"
     else:
         starts_how = ""
-    write_segments(args.out, imp.walls)
-    starts_out = starts_path_for(args.out)
-    if starts_text is not None:
-        write_bytes_atomic(starts_out, starts_text)
-    elif args.new_starts:
-        write_starts(starts_out, world, farthest_point_starts(world))
+    if args.new_starts:
+        starts_bytes = starts_text(world, farthest_point_starts(world)).encode("utf-8")
+    files = [(args.out, format_segments(imp.walls.segments).encode("utf-8"))]
+    if starts_bytes is not None:
+        files.append((starts_out, starts_bytes))
+    write_files(files)  # the map and its start locations: both, or neither
     h, w = imp.raster.shape
     print(
         f"{args.map}: {w} x {h} pixels of {imp.raster.resolution_m:g} m, "

@@ -37,7 +37,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the cluttered map."""
     from darepro.config import from_mapping
+    from darepro.outputs import Output, check_outputs
+    from darepro.world.starts import starts_path_for
 
+    starts = starts_path_for(args.out)
+    check_outputs(
+        [Output("--out", args.out), Output("--out (its start locations)", starts)],
+        [args.map, starts_path_for(args.map)],
+    )
     cfg = from_mapping(ClutterConfig, {"density_per_100m2": args.density}, where="--density")
     n = make_clutter(args.map, args.start, args.role, args.seed, args.out, cfg)
     print(f"{n} triangles ({args.role}, start {args.start}, seed {args.seed}) -> {args.out}")

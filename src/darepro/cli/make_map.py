@@ -6,10 +6,11 @@ import argparse
 from pathlib import Path
 
 from darepro.config import EpisodeConfig
+from darepro.outputs import Output, Staged, check_outputs, commit_together
 from darepro.world import load_world
 from darepro.world.generators import environment_names, get_environment, make_map
-from darepro.world.mapfile import write_segments
-from darepro.world.starts import N_STARTS, farthest_point_starts, starts_path_for, write_starts
+from darepro.world.mapfile import format_segments
+from darepro.world.starts import N_STARTS, farthest_point_starts, starts_path_for, starts_text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -34,11 +35,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Generate and write the map and its starts."""
     env = get_environment(args.environment)  # an unknown name fails here, listing the valid ones
-    walls = make_map(env.name, args.seed)
-    write_segments(args.out, walls, decimals=3)
-    world = load_world(args.out, EpisodeConfig())
     starts_file = starts_path_for(args.out)
-    write_starts(starts_file, world, farthest_point_starts(world, N_STARTS, seed=args.seed))
+    check_outputs([Output("--out", args.out), Output("--out (its start locations)", starts_file)])
+    walls = make_map(env.name, args.seed)
+    map_file = Staged(args.out, "--out")
+    start_file = Staged(starts_file, "--out (its start locations)")
+    try:  # the map and its start locations appear together, or neither
+        map_file.write_bytes(format_segments(walls.segments, decimals=3).encode("utf-8"))
+        world = load_world(map_file.path, EpisodeConfig())  # the map as its file reads
+        starts = farthest_point_starts(world, N_STARTS, seed=args.seed)
+        start_file.write_bytes(starts_text(world, starts).encode("utf-8"))
+        commit_together([map_file, start_file])
+    finally:
+        map_file.discard()
+        start_file.discard()
     print(
         f"{env.name} (seed {args.seed}): {len(walls)} segments, "
         f"{world.interior_area_m2:.1f} m² interior -> {args.out}, {starts_file}"

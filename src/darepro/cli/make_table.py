@@ -46,8 +46,12 @@ def run(args: argparse.Namespace) -> int:
         table2_markdown,
     )
     from darepro.analysis.tables import baselines, comparisons, table1, table2
-    from darepro.world.mapfile import write_text_atomic
+    from darepro.outputs import Output, check_outputs, write_files
 
+    prefix = args.out_prefix
+    suffixes = (".csv", ".md") if args.table == "fig4_peaks" else (".csv", ".md", ".tex")
+    targets = [prefix.parent / (prefix.name + suffix) for suffix in suffixes]
+    check_outputs([Output("--out-prefix", t) for t in targets], [args.episodes, args.config])
     cfg = load_analysis_config(args.config)
     frame = in_config(read_episodes(args.episodes), cfg)
     paper = load_paper_values()
@@ -84,9 +88,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.table != "fig4_peaks":
         texts = {".csv": frame_csv(t), ".md": md, ".tex": tex}
-    prefix = args.out_prefix
-    for suffix, text in texts.items():
-        target = prefix.parent / (prefix.name + suffix)
-        write_text_atomic(target, text)
+    files = [(prefix.parent / (prefix.name + s), text.encode("utf-8")) for s, text in texts.items()]
+    write_files(files)  # all of them, or none
+    for target, _ in files:
         print(target)
     return 0

@@ -124,16 +124,14 @@ def run(args: argparse.Namespace) -> int:
     from darepro.world.starts import start_cells
 
     if args.picture is not None:
-        from darepro.results import check_writable_parent
+        from darepro.outputs import Output, check_outputs
 
         if Path(args.picture).suffix.lower() not in (".png", ".pdf", ".svg"):
             raise ConfigError(
                 f"--picture: {str(args.picture)!r}; expected a file name ending in .png, "
                 ".pdf or .svg"
             )
-        if Path(args.picture).is_dir():
-            raise ConfigError(f"--picture: {str(args.picture)!r} is a directory")
-        check_writable_parent(Path(args.picture).parent, "--picture", Path(args.picture))
+        check_outputs([Output("--picture", Path(args.picture))], [args.map])
     world = load_world(args.map, EpisodeConfig(), raster=raster_options(args))
     starts = start_cells(world, args.map)
     info = map_info(world, starts)

@@ -12,11 +12,11 @@ from darepro.cli.episode import resolve_start
 from darepro.config import load_episode_config
 from darepro.errors import ConfigError
 from darepro.experiments import DA
+from darepro.outputs import Output, check_outputs, write_bytes_atomic
 from darepro.sim.episode import Episode
 from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.distance_advantage import advantage_field
 from darepro.world import load_world
-from darepro.world.mapfile import write_bytes_atomic
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the episode to the snapshot step and write the state."""
     if args.step < 0:
         raise ConfigError(f"--step: {args.step} is out of range; expected >= 0")
+    check_outputs([Output("--out", args.out)], [args.map] + ([args.config] if args.config else []))
     config = load_episode_config(args.config, seed=args.seed, planner={"name": DA})
     world = load_world(args.map, config)
     start, _ = resolve_start(world, args.map, args.start, None)

@@ -36,7 +36,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the outputs."""
     from darepro.analysis.user_experiment import user_experiment, write_user_outputs
+    from darepro.outputs import Output, check_outputs
 
+    check_outputs([Output("--out", args.out, "dir")], [args.config])
     try:
         doc = yaml.safe_load(args.config.read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError) as exc:

@@ -9,7 +9,7 @@ from pathlib import Path
 import yaml
 
 from darepro.errors import ConfigError
-from darepro.world.mapfile import write_text_atomic
+from darepro.outputs import Output, check_outputs, write_text_atomic
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,6 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Write the file."""
+    check_outputs([Output("--out", args.out)])
     try:
         data = json.loads(args.config)
     except json.JSONDecodeError as exc:

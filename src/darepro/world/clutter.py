@@ -40,11 +40,12 @@ from skimage.measure import label
 
 from darepro.config import EpisodeConfig, spec
 from darepro.errors import ConfigError, UnknownNameError
+from darepro.outputs import write_files
 from darepro.world import load_world
 from darepro.world.generators.geometry import check_seed, hatch_segments, quantize
-from darepro.world.mapfile import WallMap, format_segments, write_text_atomic
+from darepro.world.mapfile import WallMap, format_segments
 from darepro.world.mapinfo import passage_report
-from darepro.world.starts import start_cells, starts_path_for, write_starts
+from darepro.world.starts import start_cells, starts_path_for, starts_text
 from darepro.world.truth import World, interior_mask, rasterize_segments
 
 ROLES = {"truth": 0, "prediction": 1}
@@ -234,6 +235,10 @@ def make_clutter(
         f"density_per_100m2={cfg.density_per_100m2}, size_m={cfg.size_m}\n"
     )
     body = format_segments(np.concatenate([world.walls.segments, seg]))
-    write_text_atomic(out, header + body)
-    write_starts(starts_path_for(out), world, starts)
+    write_files(  # the map and its start locations, both or neither
+        [
+            (out, (header + body).encode("utf-8")),
+            (starts_path_for(out), starts_text(world, starts).encode("utf-8")),
+        ]
+    )
     return len(tri)

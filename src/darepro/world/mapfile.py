@@ -23,9 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,6 +33,7 @@ from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
 from darepro.errors import MapFileError, short_repr
+from darepro.outputs import write_text_atomic
 
 NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 """An ASCII decimal float, the only spelling of a number in map and start files."""
@@ -259,40 +258,10 @@ def format_segments(segments: NDArray[np.float64], decimals: int | None = None) 
     return "\n".join(lines) + "\n"
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename.
-
-    A reader never sees a half-written file, and a failed write leaves nothing behind. The
-    file gets the usual permissions (``0o666`` less the umask), not ``mkstemp``'s ``0o600``.
-    """
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` as UTF-8 atomically; see :func:`write_bytes_atomic`."""
-    write_bytes_atomic(path, text.encode("utf-8"))
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_segments(
     path: str | Path, walls: WallMap | NDArray[np.float64], decimals: int | None = None
 ) -> None:
-    """Write wall segments as CSV (atomically; see :func:`write_text_atomic`)."""
+    """Write wall segments as CSV (atomically; see :func:`darepro.outputs.write_text_atomic`)."""
     seg = walls.segments if isinstance(walls, WallMap) else walls
     write_text_atomic(path, format_segments(seg, decimals))
 

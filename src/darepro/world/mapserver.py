@@ -509,15 +509,47 @@ def write_map_server(
     mode: str = "trinary",
     image_name: str | None = None,
 ) -> Path:
-    """Write a map_server map: the image (PGM or PNG by ``image_name``) and its YAML file."""
-    import imageio.v3 as iio
+    """Write a map_server map: the image (PGM or PNG by ``image_name``) and its YAML file.
 
-    from darepro.world.mapfile import write_bytes_atomic, write_text_atomic
+    Both appear together, or neither (:func:`map_server_files`,
+    :func:`darepro.outputs.write_files`).
+    """
+    from darepro.outputs import write_files
+
+    files = map_server_files(
+        yaml_path,
+        image,
+        resolution_m,
+        origin,
+        negate=negate,
+        occupied_thresh=occupied_thresh,
+        free_thresh=free_thresh,
+        mode=mode,
+        image_name=image_name,
+    )
+    write_files(files)
+    return files[-1][0]
+
+
+def map_server_files(
+    yaml_path: str | Path,
+    image: NDArray[np.uint8],
+    resolution_m: float,
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    *,
+    negate: int = 0,
+    occupied_thresh: float = DEFAULT_OCCUPIED_THRESH,
+    free_thresh: float = DEFAULT_FREE_THRESH,
+    mode: str = "trinary",
+    image_name: str | None = None,
+) -> list[tuple[Path, bytes]]:
+    """Return the files of a map_server map, ``[(image path, bytes), (YAML path, bytes)]``."""
+    import imageio.v3 as iio
 
     yp = Path(yaml_path)
     name = image_name or (yp.stem + ".pgm")
     ext = Path(name).suffix.lower()
-    write_bytes_atomic(yp.parent / name, iio.imwrite("<bytes>", image, extension=ext))
+    picture = iio.imwrite("<bytes>", image, extension=ext)
     doc = {
         "image": name,
         "resolution": float(resolution_m),
@@ -527,5 +559,4 @@ def write_map_server(
         "free_thresh": float(free_thresh),
         "mode": mode,
     }
-    write_text_atomic(yp, yaml.safe_dump(doc, sort_keys=False))
-    return yp
+    return [(yp.parent / name, picture), (yp, yaml.safe_dump(doc, sort_keys=False).encode())]

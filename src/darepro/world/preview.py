@@ -9,6 +9,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from darepro.config import EpisodeConfig
+from darepro.outputs import figure_bytes, write_bytes_atomic
 from darepro.world.maps import import_raster
 from darepro.world.raster import RasterOptions, is_raster_path
 from darepro.world.starts import start_cells
@@ -65,7 +66,6 @@ def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = 
         fontsize=8,
     )
     target = Path(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
     meta = {"Software": None} if target.suffix.lower() == ".png" else {"Creator": "darepro"}
-    fig.savefig(target, dpi=150, metadata=meta)
+    write_bytes_atomic(target, figure_bytes(fig, target, dpi=150, metadata=meta))
     return world

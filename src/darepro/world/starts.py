@@ -23,7 +23,8 @@ from skimage.graph import MCP_Geometric
 from skimage.measure import label
 
 from darepro.errors import MapFileError, StartLocationError, short_repr
-from darepro.world.mapfile import MAX_COORDINATE_M, parse_number, text_lines, write_text_atomic
+from darepro.outputs import write_text_atomic
+from darepro.world.mapfile import MAX_COORDINATE_M, parse_number, text_lines
 from darepro.world.truth import World
 
 N_STARTS = 10
@@ -87,11 +88,16 @@ def farthest_point_starts(
     return np.stack([flat // w, flat % w], axis=1)
 
 
-def write_starts(path: str | Path, world: World, cells: NDArray[np.int64]) -> None:
-    """Write start cells as their centres, ``x_m,y_m`` per line after a header."""
+def starts_text(world: World, cells: NDArray[np.int64]) -> str:
+    """Return the start-location file of ``cells``: their centres, ``x_m,y_m`` per line."""
     xy = world.frame.center_of(cells)
     lines = ["x_m,y_m"] + [f"{x!r},{y!r}" for x, y in xy.tolist()]
-    write_text_atomic(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def write_starts(path: str | Path, world: World, cells: NDArray[np.int64]) -> None:
+    """Write start cells as their centres (:func:`starts_text`), atomically."""
+    write_text_atomic(path, starts_text(world, cells))
 
 
 def read_starts(path: str | Path, world: World) -> NDArray[np.int64]:
