@@ -102,10 +102,13 @@ def check_outputs(outputs: Iterable[Output], inputs: Iterable[str | Path] = ()) 
         problems += _problems(o)
     # the files a folder will hold take part in the comparisons below
     outs = given + [Output(o.flag, Path(o.path) / n) for o in given for n in o.holds]
+    owner = list(range(len(given))) + [i for i, o in enumerate(given) for _ in o.holds]
     real = [_real(Path(o.path)) for o in outs]
     for i, a in enumerate(outs):
         for j in range(i + 1, len(outs)):
             b = outs[j]
+            if real[owner[i]] == real[owner[j]] and (owner[i] != i or owner[j] != j):
+                continue  # a held file against its own folder's twin: said once already
             if real[i] == real[j]:
                 problems.append(
                     f"{a.flag} and {b.flag} name the same path {_q(a.path)}; expected "
@@ -319,6 +322,25 @@ def live_and_dead(target: Path) -> tuple[list[Path], list[Path]]:
 # ---------------------------------------------------------------------- staged files
 
 
+def _lock_new_file(fd: int) -> None:
+    """Take the owner's lock on a file just created.
+
+    Another run may hold it for an instant (:func:`_locked_by_someone` probing whether the
+    file is a dead run's leftover); the lock is tried again for up to a second. Without
+    lock support the owner tag in the name still names this process.
+    """
+    import time
+
+    for _ in range(100):
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return
+        except BlockingIOError:
+            time.sleep(0.01)
+        except OSError:
+            return
+
+
 class Staged:
     """A temporary file beside ``target``, owned and locked by this process (module docstring).
 
@@ -350,8 +372,7 @@ class Staged:
         except OSError as exc:
             raise self.error("cannot create", exc) from None
         self._lock = fd
-        with contextlib.suppress(OSError):  # no lock support: the owner tag still names us
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _lock_new_file(fd)
 
     def _make_parents(self) -> None:
         missing = []

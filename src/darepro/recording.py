@@ -806,7 +806,38 @@ def check_record_path(path: str | Path, what: str = "--record") -> Path:
             f"{what}: the environment sets RERUN={os.environ['RERUN']!r}, which makes Rerun "
             f"write nothing; unset RERUN to write {str(p)!r}"
         )
+    room = _room_for(p)
+    if room is not None:
+        raise RecordingError(
+            f"{what}: cannot write {str(p)!r}: {room}, below the {MIN_RECORDING_BYTES >> 10} KiB "
+            "a recording needs at least (Rerun writes its first 50 KiB at once, and waits "
+            "forever if that write fails)"
+        )
     return p
+
+
+MIN_RECORDING_BYTES = 1 << 20
+"""Room a recording needs before it starts (the file-size limit, the free disk space)."""
+
+
+def _room_for(p: Path) -> str | None:
+    """Say why there is no room for :data:`MIN_RECORDING_BYTES` at ``p``, or None."""
+    import resource
+
+    soft, _ = resource.getrlimit(resource.RLIMIT_FSIZE)
+    if soft != resource.RLIM_INFINITY and soft < MIN_RECORDING_BYTES:
+        return f"the file-size limit is ulimit -f {soft // 1024} ({soft} bytes)"
+    folder = p.parent if str(p.parent) else Path(".")
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return None
+    free = st.f_bavail * st.f_frsize
+    if free < MIN_RECORDING_BYTES:
+        return f"the file system of {str(folder)!r} has {free >> 10} KiB free"
+    return None
 
 
 def rerun_disabled_by_environment() -> bool:
