@@ -500,6 +500,62 @@ def to_mapping(config: Any) -> Any:
     return config
 
 
+MAX_NESTING = 100
+"""Deepest nesting of mappings and sequences a YAML or JSON input may have (a config
+nests three levels): deeper is refused before it is built, since building it (and
+every function that walks it) recurses once a level."""
+
+
+def check_yaml_nesting(text: str, where: str) -> None:
+    """Refuse YAML text nested deeper than :data:`MAX_NESTING`, naming its line.
+
+    Scans the parser's events, which neither recurse nor expand aliases, so that a
+    10,000-deep document costs a moment and no traceback.
+
+    >>> check_yaml_nesting("a: [[1]]", "x")
+    >>> check_yaml_nesting("[" * 101 + "]" * 101, "--set seed")
+    Traceback (most recent call last):
+    ...
+    darepro.errors.ConfigError: --set seed:1: nested more than 100 levels deep; expected ...
+    """
+    depth = 0
+    try:
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, yaml.CollectionStartEvent):
+                depth += 1
+                if depth > MAX_NESTING:
+                    line = event.start_mark.line + 1 if event.start_mark else "?"
+                    raise ConfigError(
+                        f"{where}:{line}: nested more than {MAX_NESTING} levels deep; "
+                        "expected a configuration of a few levels"
+                    )
+            elif isinstance(event, yaml.CollectionEndEvent):
+                depth -= 1
+    except yaml.YAMLError:
+        return  # the loader reports it, with its line
+
+
+def check_nesting(value: Any, where: str) -> None:
+    """Refuse plain data (parsed JSON) nested deeper than :data:`MAX_NESTING` (no recursion)."""
+    stack = [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict | list):
+            if depth >= MAX_NESTING:
+                raise ConfigError(
+                    f"{where}: nested more than {MAX_NESTING} levels deep; expected a "
+                    "configuration of a few levels"
+                )
+            children = item.values() if isinstance(item, dict) else item
+            stack.extend((c, depth + 1) for c in children)
+
+
+def safe_load_text(text: str, where: str) -> Any:
+    """Parse YAML text (a ``--set`` value, say) with the safe loader, its nesting checked."""
+    check_yaml_nesting(text, where)
+    return yaml.safe_load(text)
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
     """The safe loader, refusing a mapping that repeats a key (YAML says last wins)."""
 
@@ -527,7 +583,8 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 def load_yaml(path: str | Path) -> Any:
     """Read a YAML file with the safe loader, raising :class:`ConfigError` on failure.
 
-    A key repeated within one mapping is an error (plain YAML keeps the last silently).
+    A key repeated within one mapping is an error (plain YAML keeps the last silently), and
+    so is nesting deeper than :data:`MAX_NESTING`.
     """
     p = Path(path)
     try:
@@ -536,6 +593,7 @@ def load_yaml(path: str | Path) -> Any:
         raise ConfigError(f"{p}: not a text file (byte {exc.start} is not UTF-8)") from None
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read config file: {exc.strerror}") from exc
+    check_yaml_nesting(text, str(p))
     try:
         return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
     except yaml.YAMLError as exc:

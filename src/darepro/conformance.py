@@ -95,7 +95,12 @@ class Trace:
 
 
 def read_trace(folder: str | Path) -> Trace:
-    """Read a reference trace folder; :class:`TraceError` naming the file for anything amiss."""
+    """Read a reference trace folder; :class:`TraceError` naming the file for anything amiss.
+
+    Checked: the summary's keys and values (a cell size ``scale_m`` > 0, a finite origin,
+    ``d_T_m`` >= 0, ``plans`` >= 0, ``states`` >= 1), and one row of ``plans.csv.gz`` for
+    each of its ``plans``, every value finite.
+    """
     d = Path(folder)
     summary_path = d / "summary.json"
     plans_path = d / "plans.csv.gz"
@@ -126,7 +131,29 @@ def read_trace(folder: str | Path) -> Trace:
         ) from None
     except (TypeError, ValueError) as exc:
         raise TraceError(f"{summary_path}: a value has the wrong form ({exc})") from None
+    d_T, scale = fields["d_T_m"], fields["scale_m"]
+    checks = [
+        ("scale_m", scale, "a cell size > 0 m", math.isfinite(scale) and scale > 0),
+        ("origin_m", [ox, oy], "two finite numbers", math.isfinite(ox) and math.isfinite(oy)),
+        ("d_T_m", d_T, "a finite distance >= 0", math.isfinite(d_T) and d_T >= 0),
+        ("plans", fields["plans"], "a count >= 0", fields["plans"] >= 0),
+        ("states", fields["states"], "a count >= 1", fields["states"] >= 1),
+    ]
+    for key, value, expected, ok in checks:
+        if not ok:
+            raise TraceError(f"{summary_path}: {key} {value!r}; expected {expected}")
     rows = _read_plans(plans_path)
+    if len(rows) != fields["plans"]:
+        raise TraceError(
+            f"{plans_path}: {len(rows)} rows; {summary_path.name} says {fields['plans']} plans "
+            "(an emptied or cut trace?); expected one row a plan"
+        )
+    if len(rows) and not (np.isfinite(rows).all() and (rows[:, 5] >= 0).all()):
+        row = int(np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 5] < 0))[0])
+        raise TraceError(
+            f"{plans_path}: row {row + 1} holds {rows[row].tolist()!r}; expected finite "
+            "positions and distances and a state count >= 0"
+        )
     return Trace(
         name=d.name,
         planner=planner,
@@ -212,11 +239,11 @@ def check_trace(trace: Trace, config: EpisodeConfig, root: str | Path = ".") -> 
         and math.isclose(frame.origin_xy[1], trace.origin_m[1], abs_tol=1e-12)
         and frame.cell_size == trace.scale_m
     ):
-        return dataclasses.replace(
-            base,
-            departure=0,
-            what=f"grid frame: ours origin {frame.origin_xy}, cell {frame.cell_size} m; "
-            f"reference origin {trace.origin_m}, cell {trace.scale_m} m",
+        raise TraceError(
+            f"{trace.name}: the trace's grid (origin {trace.origin_m}, cells of "
+            f"{trace.scale_m} m) is not the grid of its map {trace.map} under this protocol "
+            f"(origin {frame.origin_xy}, cells of {frame.cell_size} m); expected a trace "
+            "of this map, recorded with the same grid"
         )
     episode = Episode(world, trace.start, cfg)
     mine: list[PlanState] = []

@@ -128,7 +128,7 @@ class RecordingConfig:
         ),
     )
     flush_steps: int = field(
-        default=2000,
+        default=500,
         metadata=spec("steps buffered before they are sent to the recording", unit="steps", ge=1),
     )
 

@@ -26,6 +26,7 @@ import pandas as pd
 import yaml
 
 from darepro.analysis.episodes import OWN_COLUMNS
+from darepro.config import safe_load_text
 from darepro.errors import ConfigError
 from darepro.experiments import DA, IG, PlannerEntry, planner_entries
 from darepro.experiments import NF as NF_NAME
@@ -251,7 +252,7 @@ def load_analysis_config(path: str | Path) -> AnalysisConfig:
 
     """
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        doc = safe_load_text(Path(path).read_text(encoding="utf-8"), str(path))
     except (OSError, yaml.YAMLError) as exc:
         raise ConfigError(f"{path}: cannot read the workflow config ({exc})") from exc
     if not isinstance(doc, dict):

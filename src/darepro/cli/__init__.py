@@ -23,7 +23,6 @@ from darepro import __version__
 from darepro.errors import (
     DareproError,
     memory_failure,
-    memory_limits,
     too_little_memory,
     traceback_wanted,
 )
@@ -198,10 +197,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _main(argv: list[str], command: str | None) -> int:
-    if memory_limits():  # a cluster job's limit (ulimit -v, -d): see darepro.errors
-        # One BLAS thread per library: OpenBLAS reserves a buffer for each of its threads
-        # when NumPy and SciPy load.
-        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    from darepro.address_space import limit_reservations
+
+    if limit_reservations():  # a cluster job's limit (ulimit -v, -d): darepro.address_space
         short = too_little_memory()
         if short is not None and command is not None and not {"-h", "--help"} & set(argv):
             print(f"darepro: error: {short}", file=sys.stderr)
@@ -209,10 +207,16 @@ def _main(argv: list[str], command: str | None) -> int:
     from darepro.cli.map_options import forget_notes
 
     forget_notes()  # each command says a map's notes once (several may run in one process)
+    from darepro.cli.exit_guard import HardExit, refusing_hard_exit
+
     try:
-        parser = build_parser(command or "")  # imports the command's module
-        args = parser.parse_args(argv)
-        status: int = args.func(args)
+        with refusing_hard_exit():
+            parser = build_parser(command or "")  # imports the command's module
+            args = parser.parse_args(argv)
+            status: int = args.func(args)
+    except HardExit as exc:  # outside a planner (the guard names the planner inside one)
+        print(f"darepro: error: {exc}", file=sys.stderr)
+        return 2
     except DareproError as exc:
         if exc.__cause__ is not None and traceback_wanted():
             traceback.print_exception(exc.__cause__, file=sys.stderr)

@@ -14,7 +14,13 @@ import yaml
 from tqdm import tqdm
 
 from darepro.cli.map_options import add_map_options, raster_options, say_notes
-from darepro.config import EpisodeConfig, from_mapping, load_episode_config, to_mapping
+from darepro.config import (
+    EpisodeConfig,
+    from_mapping,
+    load_episode_config,
+    safe_load_text,
+    to_mapping,
+)
 from darepro.errors import ConfigError, StartLocationError
 from darepro.outputs import Output, Staged, check_outputs, claim, commit_together
 from darepro.results import result_document, result_json
@@ -328,7 +334,7 @@ def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
     data = to_mapping(config)
     for key, raw in parse_pairs(sets, "--set").items():
         try:
-            value = yaml.safe_load(raw) if raw else ""
+            value = safe_load_text(raw, f"--set {key}") if raw else ""
         except yaml.YAMLError:
             raise ConfigError(f"--set {key}: {raw!r} is not a valid value") from None
         node = data
@@ -499,8 +505,13 @@ def run(args: argparse.Namespace) -> int:
     claims = claim_outputs(paths)
     try:
         jobs = plan_jobs(args, config, paths)
-        from darepro.cli.compile_notice import say_if_compiling
+        from darepro.cli.compile_notice import first_compile, say_if_compiling
 
+        if args.record is not None:  # the maps and Rerun are loaded: what remains is the run
+            from darepro.address_space import check_record_room
+
+            cells = max(job.world.frame.shape[0] * job.world.frame.shape[1] for job in jobs)
+            check_record_room(cells, first_compile())
         compiling = time.perf_counter() if say_if_compiling() else None
         for job, staged in zip(jobs, claims, strict=True):
             run_job(job, config, record, args.quiet, args.start_at, compiling, staged)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import yaml
 
+from darepro.config import safe_load_text
 from darepro.errors import ConfigError
 
 
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs([Output("--out", args.out, "dir")], [args.config])
     try:
-        doc = yaml.safe_load(args.config.read_text(encoding="utf-8"))
+        doc = safe_load_text(args.config.read_text(encoding="utf-8"), str(args.config))
     except (OSError, yaml.YAMLError) as exc:
         raise ConfigError(f"{args.config}: cannot read the config: {exc}") from None
     if not isinstance(doc, dict) or "user_experiment" not in doc:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import yaml
 
+from darepro.config import MAX_NESTING, check_nesting
 from darepro.errors import ConfigError
 from darepro.outputs import Output, check_outputs, write_text_atomic
 
@@ -32,6 +33,12 @@ def run(args: argparse.Namespace) -> int:
         data = json.loads(args.config)
     except json.JSONDecodeError as exc:
         raise ConfigError(f"write-config: the configuration is not valid JSON: {exc}") from None
+    except RecursionError:  # nested past the parser's stack
+        raise ConfigError(
+            f"write-config: the configuration is nested more than {MAX_NESTING} levels deep; "
+            "expected a configuration of a few levels"
+        ) from None
+    check_nesting(data, "write-config: the configuration")
     if not isinstance(data, dict):
         raise ConfigError(f"write-config: expected a JSON object, got {type(data).__name__}")
     write_text_atomic(args.out, yaml.safe_dump(data, sort_keys=True))

@@ -40,6 +40,16 @@ NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 _NOT_FINITE = re.compile(r"[+-]?(?:inf|infinity|nan)", re.IGNORECASE)
 
+MAX_SEGMENTS = 100_000
+"""Most wall segments a map file may hold, counted before they are parsed: the paper's
+maps hold at most 4,038 (the cave), a floor plan imported from a 4096 x 4096 image a few
+tens of thousands. A map at this size builds its world in a few seconds and under 1 GB of
+address space (the lidar's segment index of 100,000 short segments in one room: 8 million
+entries); a million segments would take minutes and gigabytes."""
+
+MAX_MAP_BYTES = 64 << 20
+"""A segment map file larger than this (64 MiB) is refused unread."""
+
 MAX_COORDINATE_M = 1e5
 """Largest absolute coordinate of a map, metres (100 km). The float64 spacing there is
 1.5e-11 m, below the 1e-10 m within which the mapping tests a lidar hit against a cell
@@ -151,11 +161,20 @@ def read_segments(path: str | Path) -> WallMap:
     MapFileError
         Naming the file and line for a missing or unreadable file, a field that is not an
         ASCII decimal number, a wrong number of columns, NaN or infinity, a coordinate
-        beyond :data:`MAX_COORDINATE_M`, or a file without any segment of positive length.
+        beyond :data:`MAX_COORDINATE_M`, or a file without any segment of positive length;
+        naming the file for one over :data:`MAX_MAP_BYTES` or :data:`MAX_SEGMENTS`.
 
     """
     p = Path(path)
     try:
+        size = p.stat().st_size
+        if size > MAX_MAP_BYTES and p.is_file():
+            raise MapFileError(
+                str(p),
+                None,
+                f"{size} bytes; expected a map file of at most {MAX_MAP_BYTES >> 20} MiB "
+                f"({MAX_SEGMENTS} segments)",
+            )
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise MapFileError(str(p), None, "no such map file") from None
@@ -167,10 +186,21 @@ def read_segments(path: str | Path) -> WallMap:
         ) from None
     except OSError as exc:
         raise MapFileError(str(p), None, f"cannot read map file: {exc.strerror}") from None
+    lines = text_lines(text)
+    if len(lines) > MAX_SEGMENTS:  # count the segment lines before parsing any
+        n = sum(1 for raw in lines if (t := raw.strip(_SPACES)) and not t.startswith("#"))
+        if n > MAX_SEGMENTS:
+            raise MapFileError(
+                str(p),
+                None,
+                f"{n} segment lines; expected at most {MAX_SEGMENTS} (a wall drawn as many "
+                "pieces, or dust, can be merged or removed; see darepro.world.mapfile."
+                "MAX_SEGMENTS)",
+            )
     rows: list[tuple[float, float, float, float]] = []
     linenos: list[int] = []
     points: list[tuple[float, float]] = []
-    for lineno, raw in enumerate(text_lines(text), start=1):
+    for lineno, raw in enumerate(lines, start=1):
         line = raw.strip(_SPACES)
         if not line or line.startswith("#"):
             continue

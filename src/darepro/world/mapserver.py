@@ -38,7 +38,6 @@ and an image's header is checked against the grid budget before the image is dec
 
 from __future__ import annotations
 
-import errno
 import math
 import re
 from dataclasses import dataclass
@@ -49,8 +48,8 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from darepro.config import GridConfig
 from darepro.errors import ConfigError, MapFileError, clip, did_you_mean, short_repr
+from darepro.world.images import os_reason
 
 OCCUPIED = np.int8(100)
 FREE = np.int8(0)
@@ -193,7 +192,7 @@ def read_map_yaml(p: Path) -> dict[str, Any]:
     except FileNotFoundError:
         raise MapFileError(str(p), None, "no such map file") from None
     except OSError as exc:
-        raise MapFileError(str(p), None, f"cannot read map file: {_os_reason(exc)}") from None
+        raise MapFileError(str(p), None, f"cannot read map file: {os_reason(exc)}") from None
     if size > MAX_YAML_BYTES:
         raise MapFileError(
             str(p),
@@ -297,155 +296,6 @@ def _yaml_error(p: Path, text: str) -> MapFileError:
 MAX_ORIGIN_M = 1e5
 """An origin beyond 100 km of 0 is refused: float64 no longer resolves the mapping's
 tolerance there (:data:`darepro.world.mapfile.MAX_COORDINATE_M`)."""
-
-
-def _os_reason(exc: OSError) -> str:
-    if exc.errno == errno.ENAMETOOLONG:
-        return "the file name is longer than the file system allows"
-    return exc.strerror or type(exc).__name__
-
-
-def read_image(
-    image: Path, name: str, resolution_m: float, grid: GridConfig
-) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
-    """Return the image's shade (mean of colour channels, 0..1) and its alpha (0..1) if any.
-
-    The header is read first, and an image over the budget is refused undecoded.
-    """
-    shown = clip(str(image), 120)
-    where = name if str(image) == name else f"{name}: image {shown}"
-    try:
-        if not image.is_file():
-            raise MapFileError(where, None, "image file not found")
-        with image.open("rb") as f:
-            head = f.read(64)
-    except OSError as exc:
-        raise MapFileError(where, None, f"cannot read the image: {_os_reason(exc)}") from None
-    if head[:2] in (b"P2", b"P5"):
-        return _read_pgm(image, where, resolution_m, grid), None
-    import warnings
-
-    from PIL import Image, UnidentifiedImageError
-
-    limit, Image.MAX_IMAGE_PIXELS = Image.MAX_IMAGE_PIXELS, None  # the budget below rules
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            with Image.open(image) as im:  # reads the header only
-                w, h = im.size
-                _check_budget(where, w, h, resolution_m, grid)
-                im.load()
-                arr = np.asarray(im)
-    except MapFileError:
-        raise
-    except (UnidentifiedImageError, OSError, ValueError, SyntaxError, EOFError) as exc:
-        raise MapFileError(where, None, f"cannot read the image: {clip(str(exc), 160)}") from None
-    finally:
-        Image.MAX_IMAGE_PIXELS = limit
-    if arr.dtype == np.uint8:
-        scale = 255.0
-    elif arr.dtype == np.uint16 or (arr.dtype == np.int32 and arr.size and arr.max() <= 65535):
-        scale = 65535.0  # 16-bit: Pillow spreads any maxval over 0..65535
-    elif arr.dtype == np.bool_:
-        scale = 1.0
-    else:
-        raise MapFileError(
-            where, None, f"unsupported pixel type {arr.dtype}; expected 8- or 16-bit"
-        )
-    a = arr.astype(np.float64) / scale
-    if a.ndim == 2:
-        shade, alpha = a, None
-    elif a.ndim == 3 and a.shape[2] in (1, 2, 3, 4):
-        n = a.shape[2]
-        has_alpha = n in (2, 4)
-        colour = a[:, :, : n - 1] if has_alpha else a
-        shade = colour.mean(axis=2)
-        alpha = a[:, :, n - 1] if has_alpha else None
-    else:
-        raise MapFileError(where, None, f"unsupported image shape {arr.shape}")
-    if shade.shape[0] < 2 or shade.shape[1] < 2:
-        raise MapFileError(where, None, f"image of {shade.shape} pixels is too small")
-    return shade, alpha
-
-
-def _check_budget(where: str, w: int, h: int, resolution_m: float, grid: GridConfig) -> None:
-    """Refuse an image whose pixels, or the simulator's cells over it, exceed the budget."""
-    if w < 2 or h < 2:
-        raise MapFileError(where, None, f"image of {h} x {w} pixels is too small")
-    cells = math.ceil(w * resolution_m / grid.cell_size_m + 2) * math.ceil(
-        h * resolution_m / grid.cell_size_m + 2
-    )
-    if w * h > grid.max_cells or cells > grid.max_cells:
-        raise MapFileError(
-            where,
-            None,
-            f"the image header declares {w} x {h} pixels ({w * h:.3g}), {w * resolution_m:g} x "
-            f"{h * resolution_m:g} m at {resolution_m:g} m per pixel, about {cells:.3g} cells of "
-            f"{grid.cell_size_m:g} m; expected at most {grid.max_cells} of each (grid.max_cells)",
-        )
-
-
-_PNM_TOKEN = re.compile(rb"(?:\s|#[^\n\r]*[\n\r])*(\S+)")
-
-
-def _read_pgm(
-    image: Path, where: str, resolution_m: float, grid: GridConfig
-) -> NDArray[np.float64]:
-    """Read a PGM (``P5`` binary or ``P2`` text, any maxval up to 65535) as shades 0..1.
-
-    A value ``v`` becomes ``floor(65535 v / maxval + 0.5) / 65535``: the 16-bit quantum of
-    GraphicsMagick, through which map_server reads images, so that a 16-bit PGM (maxval
-    65535, 1000, ...) reads as map_server reads it; for maxval 255 this is ``v / 255``.
-    """
-    try:
-        with image.open("rb") as f:
-            head = f.read(4096)
-            tokens: list[bytes] = []
-            pos = 0
-            while len(tokens) < 4:
-                m = _PNM_TOKEN.match(head, pos)
-                if m is None:
-                    raise MapFileError(where, None, "cannot read the image: a truncated PGM header")
-                tokens.append(m.group(1))
-                pos = m.end()
-            try:
-                w, h, maxval = (int(t) for t in tokens[1:4])
-            except ValueError:
-                raise MapFileError(
-                    where, None, f"cannot read the image: PGM header {short_repr(tokens)}"
-                ) from None
-            if not 0 < maxval <= 65535:
-                raise MapFileError(where, None, f"PGM maxval {maxval}; expected 1 to 65535")
-            _check_budget(where, w, h, resolution_m, grid)
-            f.seek(pos + 1)  # one whitespace character ends the header
-            if tokens[0] == b"P5":
-                dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
-                data = f.read(w * h * dtype.itemsize)
-                if len(data) < w * h * dtype.itemsize:
-                    raise MapFileError(
-                        where, None, f"cannot read the image: {len(data)} bytes of pixel data "
-                        f"for {w} x {h} pixels of {dtype.itemsize} byte(s)"
-                    )  # fmt: skip
-                values = np.frombuffer(data, dtype=dtype).astype(np.float64)
-            else:
-                text = f.read(w * h * 6 + 1).split()
-                if len(text) < w * h:
-                    raise MapFileError(
-                        where, None, f"cannot read the image: {len(text)} values for {w} x {h} "
-                        "pixels"
-                    )  # fmt: skip
-                try:
-                    values = np.array([int(t) for t in text[: w * h]], dtype=np.float64)
-                except ValueError:
-                    raise MapFileError(
-                        where, None, "cannot read the image: a P2 value is not an integer"
-                    ) from None
-    except OSError as exc:
-        raise MapFileError(where, None, f"cannot read the image: {_os_reason(exc)}") from None
-    if values.size and values.max() > maxval:
-        raise MapFileError(where, None, f"a pixel value exceeds the PGM maxval {maxval}")
-    quantum = np.floor(values * (65535.0 / maxval) + 0.5)
-    return (quantum / 65535.0).reshape(h, w)
 
 
 def occupancy_values(

@@ -20,6 +20,7 @@ from scipy import ndimage
 
 from darepro.config import GridConfig
 from darepro.errors import ConfigError, MapFileError, short_repr
+from darepro.world.images import read_image
 from darepro.world.leaks import (
     LEAK_PROBE_M,
     MAX_CLOSE_GAPS_PX,
@@ -49,7 +50,6 @@ from darepro.world.mapserver import (
     is_raster_path,
     map_server_number,
     occupancy_values,
-    read_image,
     read_map_yaml,
     write_map_server,
 )

@@ -111,7 +111,20 @@ def build_segment_index(
     cols = max(1, math.ceil((x1 - x0) / bucket_m))
     rows = max(1, math.ceil((y1 - y0) / bucket_m))
     seg = np.ascontiguousarray(segments, dtype=np.float64).reshape(-1, 4)
-    k, b = _index_pairs(seg, float(x0), float(y0), bucket_m, rows, cols, reach_m)
+    # a few segments at a time (by their candidate pairs), so that the candidates of a
+    # map of many segments never sit in memory at once; the pairs are the same
+    ks, bs = [], []
+    for lo, hi in _chunks(index_candidates(seg, bucket_m, reach_m), INDEX_CHUNK_CANDIDATES):
+        k, b = _index_pairs(seg[lo:hi], float(x0), float(y0), bucket_m, rows, cols, reach_m)
+        ks.append((k + lo).astype(np.int32 if len(seg) < 2**31 else np.int64))
+        bs.append(b.astype(np.int32 if rows * cols < 2**31 else np.int64))
+    k = np.concatenate(ks) if ks else np.zeros(0, np.int64)
+    b = np.concatenate(bs) if bs else np.zeros(0, np.int64)
+    del ks, bs
+    order = np.argsort(b, kind="stable")  # by bucket; chunks come in segment order
+    b = b[order]
+    k = k[order].astype(np.int64)
+    del order
     counts = np.bincount(b, minlength=rows * cols)
     starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     return SegmentIndex(
@@ -123,6 +136,90 @@ def build_segment_index(
         items=k.astype(np.int64),
         reach_m=reach_m,
     )
+
+
+INDEX_CHUNK_CANDIDATES = 500_000
+"""Candidate (segment, bucket) pairs examined at a time when the index is built."""
+
+INDEX_BYTES_PER_ITEM = 44
+"""Memory, bytes, per entry of :func:`index_candidates`'s estimate that building the index
+takes at its peak (the pairs of every chunk, their sort and the final array), the figure a
+map is checked against under a memory limit: a room of 100,000 short segments peaked at
+42 bytes per entry."""
+
+MAX_INDEX_ITEMS = 25_000_000
+"""Most (segment, bucket) entries a segment index may hold (about 1 GB while it is built):
+a map of 100,000 short segments in one room needs 8 million, the paper's cave 0.5 million.
+Estimated before the index is built (:func:`index_candidates`)."""
+
+
+def index_candidates(
+    segments: NDArray[np.float64], bucket_m: float, reach_m: float
+) -> NDArray[np.float64]:
+    """Return, per segment, about how many buckets its index lists it in (a little more).
+
+    A bucket is listed when its square comes within ``reach_m`` of the segment, that is
+    when its centre lies in the Minkowski sum of the segment, the disc of radius ``reach_m``
+    and the bucket's square: of area ``pi r^2 + 4 r b + b^2 + L (2 r + b (|cos| + |sin|))``
+    for a segment of length ``L`` at angle ``theta``. Its area in buckets, plus a tenth.
+
+    >>> index_candidates(np.array([[0.0, 0.0, 10.0, 0.0]]), 1.0, 4.5).round(1).tolist()
+    [200.9]
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+    dx, dy = np.abs(seg[:, 2] - seg[:, 0]), np.abs(seg[:, 3] - seg[:, 1])
+    r, b = reach_m, bucket_m
+    area = math.pi * r * r + 4 * r * b + b * b + 2 * r * np.hypot(dx, dy) + b * (dx + dy)
+    return 1.1 * area / (b * b)
+
+
+def _chunks(weights: NDArray[np.float64], most: float) -> list[tuple[int, int]]:
+    """Split ``range(len(weights))`` into runs whose weights sum to at most ``most`` each."""
+    out, lo, total = [], 0, 0.0
+    for i, w in enumerate(weights.tolist()):
+        if total + w > most and i > lo:
+            out.append((lo, i))
+            lo, total = i, 0.0
+        total += w
+    if lo < len(weights):
+        out.append((lo, len(weights)))
+    return out
+
+
+def check_index_size(walls: WallMap, reach_m: float, bucket_m: float = 1.0) -> None:
+    """Refuse, before it is built, a segment index over :data:`MAX_INDEX_ITEMS` or the memory left.
+
+    Raises
+    ------
+    MapFileError
+        With the numbers: the segments, the entries they need (an upper bound), the budget
+        or the memory the limit leaves (:func:`darepro.address_space.room_left_mb`).
+
+    """
+    from darepro.address_space import limit_text, room_left_mb
+
+    items = float(index_candidates(walls.segments, bucket_m, reach_m).sum())
+    need = items * INDEX_BYTES_PER_ITEM / 2**20
+    left = room_left_mb()
+    what = (
+        f"{len(walls)} wall segments need about {items / 1e6:.1f} million entries in the "
+        f"lidar's segment index (each segment in every {bucket_m:g} m bucket within "
+        f"{reach_m:g} m of it), about {need:.0f} MB while it is built"
+    )
+    if items > MAX_INDEX_ITEMS:
+        raise MapFileError(
+            walls.name,
+            None,
+            f"{what}; expected at most {MAX_INDEX_ITEMS / 1e6:g} million (fewer or shorter "
+            "segments: a wall drawn as many pieces, or dust, can be merged or removed)",
+        )
+    if left is not None and need > left:
+        raise MapFileError(
+            walls.name,
+            None,
+            f"{what}, and the limit {limit_text()} leaves {left:.0f} MB; raise the limit or "
+            "use fewer or shorter segments (docs/workflow.md, Memory limits)",
+        )
 
 
 INDEX_TIE_M = 1e-6
@@ -489,6 +586,7 @@ def build_world(
     """
     if rasterizer not in ("touch", "line"):
         raise ValueError(f"unknown wall rasterizer {rasterizer!r}; expected touch or line")
+    check_index_size(walls, reach_m)  # before anything is allocated
     if frame is None:
         frame = frame_for(walls, grid, public=rasterizer == "line")
     else:
