@@ -43,14 +43,24 @@ ENVIRONMENT = {
 
 RECORD_GROWTH_MB = 70
 """Address space, MB, that a recorded episode adds to the process once its maps are loaded
-and Rerun has loaded, besides :data:`RECORD_BYTES_PER_CELL` (Rerun's streams and threads,
-the recorder's buffers; measured in the documentation, "The workflow and clusters",
-"Memory limits": 54 to 66 MB on a room of 1,280 cells)."""
+and Rerun has loaded, besides its grid (:data:`RECORD_BYTES_PER_CELL`,
+:data:`RECORD_BYTES_PER_INTERIOR_CELL`): Rerun's streams and threads and the recorder's
+buffers, 54 to 66 MB on a room of 1,280 cells (measured in the documentation, "The
+workflow and clusters", "Memory limits")."""
 
-RECORD_BYTES_PER_CELL = 1536
-"""Address space, bytes, that a recorded episode adds per cell of the grid (the robot's
-map, the planners' stores, the recorder's grid frames): up to 1.4 KiB on the paper's maps,
-for the information-gain planner (its footprint cache)."""
+RECORD_BYTES_PER_CELL = 1024
+"""Address space, bytes, that a recorded episode adds per cell of its grid (the robot's
+map and the searches' stores, the recorder's grid frames)."""
+
+RECORD_BYTES_PER_INTERIOR_CELL = 768
+"""Address space, bytes, that a recorded episode adds per interior cell (the
+information-gain planner's footprint cache). With :data:`RECORD_GROWTH_MB` and
+:data:`RECORD_BYTES_PER_CELL`: 126, 223 and 217 MB for the maze, the office and the cave,
+where the most any planner's recorded episode took was 115, 201 and 179 MB."""
+
+RECORD_PER_EPISODE_MB = 20
+"""Address space, MB, that each further recorded episode of one command adds (several
+``--start`` values, as the workflow's jobs run five): measured 16."""
 
 COMPILE_MB = 60
 """Address space, MB, that numba's LLVM takes on top while it compiles the simulator's
@@ -87,10 +97,15 @@ def address_space_mb() -> float | None:
     return None
 
 
-RESERVE_MB = 150
-"""Address space, MB, kept free when an input is checked against a limit: for what an
-episode still loads and allocates after its map is read (numba's compiled kernels, the
-robot's map and its stores)."""
+RESERVE_MB = 32
+"""Address space, MB, kept free when an input is checked against a limit (the work right
+after it; what an episode needs besides is checked with ``--record``, see
+:func:`check_record_room`, and otherwise fails as one ``out of memory`` line)."""
+
+RECORD_START_MB = 820
+"""Address space, MB, below which ``--record`` is refused before Rerun loads: darepro's
+libraries with Rerun's and pyarrow's take about 750 MB, and the smallest recorded episode
+70 MB more. (Under too tight a limit Rerun's allocator would abort the process.)"""
 
 
 def limit_text() -> str:
@@ -112,19 +127,39 @@ def room_left_mb() -> float | None:
     return min(size for _, size in limits) / 2**20 - now - RESERVE_MB
 
 
-def check_record_room(cells: int, compiling: bool = False, what: str = "--record") -> None:
+def check_record_start(what: str = "--record") -> None:
+    """Refuse ``--record`` at once under a limit below :data:`RECORD_START_MB`; one line."""
+    limits = memory_limits()
+    if not limits:
+        return
+    text, size = min(limits, key=lambda item: item[1])
+    if size < RECORD_START_MB * 2**20:
+        raise OutOfMemoryError(
+            f"{what}: a recorded episode needs at least about {RECORD_START_MB} MB of address "
+            f"space (darepro's libraries with Rerun's about 750 MB, the episode the rest), "
+            f"above the limit {text}; raise the limit (ulimit -v {RECORD_START_MB * 1024} for "
+            "a small map) or leave out --record (docs/workflow.md, Memory limits)"
+        )
+
+
+def check_record_room(
+    cells: int, interior: int, episodes: int = 1, compiling: bool = False, what: str = "--record"
+) -> None:
     """Refuse a recorded episode whose address space would pass the limit; one line.
 
     Called once the maps are loaded and Rerun has loaded: the process's address space now,
-    plus :data:`RECORD_GROWTH_MB`, :data:`RECORD_BYTES_PER_CELL` per cell of the largest
-    grid (``cells``) and, while numba compiles, :data:`COMPILE_MB`, must fit under every
-    limit (``ulimit -v``, ``-d``).
+    plus :data:`RECORD_GROWTH_MB`, :data:`RECORD_BYTES_PER_CELL` per cell of the grid and
+    :data:`RECORD_BYTES_PER_INTERIOR_CELL` per interior cell (of the largest map),
+    :data:`RECORD_PER_EPISODE_MB` for each of ``episodes`` after the first and, while
+    numba compiles, :data:`COMPILE_MB`, must fit under every limit (``ulimit -v``, ``-d``).
     """
     limits = memory_limits()
     now = address_space_mb()
     if not limits or now is None:
         return
     more = RECORD_GROWTH_MB + cells * RECORD_BYTES_PER_CELL / 2**20
+    more += interior * RECORD_BYTES_PER_INTERIOR_CELL / 2**20
+    more += RECORD_PER_EPISODE_MB * (episodes - 1)
     more += COMPILE_MB if compiling else 0
     need = now + more
     text, size = min(limits, key=lambda item: item[1])
@@ -132,6 +167,7 @@ def check_record_room(cells: int, compiling: bool = False, what: str = "--record
         raise OutOfMemoryError(
             f"{what}: a recorded episode of this map needs about {need:.0f} MB of address "
             f"space ({now:.0f} MB loaded, {more:.0f} MB more for a grid of {cells} cells"
+            f"{f', {episodes} episodes' if episodes > 1 else ''}"
             f"{', numba compiling' if compiling else ''} and Rerun's streams), above the limit "
             f"{text}; raise the limit to ulimit -v {math.ceil(need * 1.05) * 1024} or leave "
             "out --record (docs/workflow.md, Memory limits)"

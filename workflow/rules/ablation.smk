@@ -49,7 +49,7 @@ rule ablation_episodes:
             )
         ),
     resources:
-        mem_mb=2000,
+        mem_mb=EPISODE_MEM_MB,
         runtime=lambda wc: 60 * len(ABLATION_STARTS),
     shell:
         "{params.darepro} episode {params.args} --quiet > {log:q} 2>&1"

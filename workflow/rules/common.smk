@@ -49,6 +49,12 @@ RESULTS = config["results"]
 # relative to the working directory, like map_file(): no absolute path in the HTML report
 DAREPRO = f"{shlex.quote(os.path.relpath(sys.executable))} -m darepro.cli"
 
+# Memory a job of episodes asks for (SLURM --mem): a job records five episodes in one
+# process, and the most such a job reached was 1,014 MB of address space (office, IG,
+# under a limit) and 441 MB resident, so 1,300 MB fits either way a cluster counts memory
+# (docs/workflow.md, Memory limits).
+EPISODE_MEM_MB = 1300
+
 
 # Planner names come from the registry (built-ins, entry points) and from the config's
 # planner lists (module:function references); nothing here knows a planner.

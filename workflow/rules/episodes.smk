@@ -31,7 +31,7 @@ def _chunk_rule(chunk):
             darepro=DAREPRO,
             args=lambda wc: _episode_args(wc, chunk),
         resources:
-            mem_mb=2000,
+            mem_mb=EPISODE_MEM_MB,
             runtime=lambda wc: 30 * len(chunk),
         shell:
             "{params.darepro} episode {params.args} --quiet > {log:q} 2>&1"

@@ -78,7 +78,7 @@ if "user_experiment" in config:
             darepro=DAREPRO,
             args=lambda wc: user_plan.episode_args(UX, wc.umap, wc.label, f"{UDIR}/episodes"),
         resources:
-            mem_mb=2000,
+            mem_mb=EPISODE_MEM_MB,
             runtime=30 * len(USTARTS),
         shell:
             "{params.darepro} episode --map {input:q} {params.args} --quiet > {log:q} 2>&1"

@@ -151,6 +151,9 @@ def recording_settings(args: argparse.Namespace) -> RecordingConfig | None:
         if given:
             raise ConfigError(f"{', '.join(given)}: only used with --record FILE.rrd")
         return None
+    from darepro.address_space import check_record_start
+
+    check_record_start()  # before Rerun loads, which would abort under too tight a limit
     from darepro.recording import recording_config
 
     for key, value in extra.items():
@@ -511,7 +514,8 @@ def run(args: argparse.Namespace) -> int:
             from darepro.address_space import check_record_room
 
             cells = max(job.world.frame.shape[0] * job.world.frame.shape[1] for job in jobs)
-            check_record_room(cells, first_compile())
+            interior = max(int(job.world.interior.sum()) for job in jobs)
+            check_record_room(cells, interior, len(jobs), first_compile())
         compiling = time.perf_counter() if say_if_compiling() else None
         for job, staged in zip(jobs, claims, strict=True):
             run_job(job, config, record, args.quiet, args.start_at, compiling, staged)
