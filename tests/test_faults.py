@@ -35,7 +35,8 @@ from darepro import address_space, outputs
 from darepro.cli import main
 from darepro.config import MAX_NESTING, EpisodeConfig
 from darepro.errors import MapFileError, OutputError
-from darepro.outputs import Output, Staged, check_outputs, claim, live_and_dead, write_files
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import Staged, claim, live_and_dead, write_files
 from darepro.world.mapfile import MAX_SEGMENTS, read_segments
 from darepro.world.maps import import_raster
 from darepro.world.raster import RasterOptions, read_raster

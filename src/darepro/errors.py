@@ -90,7 +90,7 @@ class OutputError(DareproError):
     Parameters
     ----------
     problems : list of str
-        One line each (``darepro.outputs.check_outputs`` reports every bad output at once).
+        One line each (``darepro.output_paths.check_outputs`` reports every bad output at once).
 
     """
 

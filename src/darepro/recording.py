@@ -65,7 +65,8 @@ from darepro import __version__
 from darepro.config import EpisodeConfig, from_mapping, spec, to_mapping
 from darepro.errors import DareproError, OutputError
 from darepro.grid import UNKNOWN, GridFrame
-from darepro.outputs import Output, Staged, check_outputs
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import Staged
 from darepro.results import result_document
 from darepro.sim.episode import Episode, EpisodeResult, StepRecord
 from darepro.sim.planners import Decision
@@ -791,7 +792,7 @@ def check_record_path(path: str | Path, what: str = "--record") -> Path:
     """Return ``path`` if a recording can be written there, else raise :class:`RecordingError`.
 
     The name must end in ``.rrd`` and must not be a folder, its folder must be creatable and
-    writable (:func:`darepro.outputs.check_outputs`), and the ``RERUN`` environment variable
+    writable (:func:`darepro.output_paths.check_outputs`), and the ``RERUN`` environment variable
     must not turn Rerun off (Rerun would then silently write nothing).
     """
     p = Path(path)

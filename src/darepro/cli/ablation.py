@@ -7,7 +7,8 @@ import os
 from pathlib import Path
 
 from darepro.errors import ConfigError
-from darepro.outputs import Output, check_outputs, write_files, write_text_atomic
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import write_files, write_text_atomic
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -64,6 +64,6 @@ def run(args: argparse.Namespace) -> int:
 
 def check_output_file(path: str) -> None:
     """Refuse an empty ``--out``, a folder, or a place where no file can be created."""
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
 
     check_outputs([Output("--out", path)])

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         if name not in CLAIMS:
             raise UnknownNameError("claim", name, CLAIMS)
     if args.out is not None:
-        from darepro.outputs import Output, check_outputs
+        from darepro.output_paths import Output, check_outputs
 
         check_outputs([Output("--out", args.out)])
     config = args.config

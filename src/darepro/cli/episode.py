@@ -22,7 +22,8 @@ from darepro.config import (
     to_mapping,
 )
 from darepro.errors import ConfigError, StartLocationError
-from darepro.outputs import Output, Staged, check_outputs, claim, commit_together
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import Staged, claim, commit_together
 from darepro.results import result_document, result_json
 from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, EpisodeResult, StepRecord
 from darepro.sim.planners import get_planner, resolve_planner_config
@@ -373,7 +374,7 @@ def output_paths(args: argparse.Namespace) -> list[tuple[int | None, Path, Path 
 
     With several ``--start`` values the paths are templates: ``--out`` (and ``--record``)
     must contain ``{start}`` so that no two episodes write the same file. Every output is
-    checked at once (:func:`darepro.outputs.check_outputs`): a folder or file in the way, a
+    checked at once (:func:`darepro.output_paths.check_outputs`): a folder or file in the way, a
     folder that cannot be written, a name too long, ``--out`` and ``--record`` on one path,
     an output that is an input.
     """

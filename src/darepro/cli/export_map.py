@@ -57,7 +57,8 @@ def output_paths(out: Path, png: bool) -> tuple[Path, str]:
 
 def run(args: argparse.Namespace) -> int:
     """Rasterise and write."""
-    from darepro.outputs import Output, check_outputs, write_files
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_files
     from darepro.world import load_map
     from darepro.world.mapserver import check_resolution, map_server_files
     from darepro.world.raster import walls_to_image

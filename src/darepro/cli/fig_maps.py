@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Draw the figure."""
     from darepro.analysis.fig_maps import fig_maps
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
 
     check_outputs([Output("--out", args.out.with_suffix(s)) for s in (".png", ".pdf")], args.maps)
     for path in fig_maps(args.maps, args.out, example=args.example):

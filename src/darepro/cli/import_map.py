@@ -72,7 +72,8 @@ def _origin_beside(image: Path, suffixes: tuple[str, ...]) -> tuple[Path, list[f
 def run(args: argparse.Namespace) -> int:
     """Convert, check the simulator's world and the start locations, then write."""
     from darepro.config import EpisodeConfig
-    from darepro.outputs import Output, check_outputs, write_files
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_files
     from darepro.world.mapfile import format_segments
     from darepro.world.maps import import_raster
     from darepro.world.mapserver import YAML_SUFFIXES, is_raster_path

@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the cluttered map."""
     from darepro.config import from_mapping
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
     from darepro.world.starts import starts_path_for
 
     starts = starts_path_for(args.out)

@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Draw the figure."""
     from darepro.errors import ConfigError
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
 
     inputs = [p for p in (args.state, args.table, args.episodes, args.config) if p is not None]
     check_outputs([Output("--out", args.out.with_suffix(s)) for s in (".png", ".pdf")], inputs)

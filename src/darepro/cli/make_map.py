@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 
 from darepro.config import EpisodeConfig
-from darepro.outputs import Output, Staged, check_outputs, commit_together
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import Staged, commit_together
 from darepro.world import load_world
 from darepro.world.generators import environment_names, get_environment, make_map
 from darepro.world.mapfile import format_segments

@@ -46,7 +46,8 @@ def run(args: argparse.Namespace) -> int:
         table2_markdown,
     )
     from darepro.analysis.tables import baselines, comparisons, table1, table2
-    from darepro.outputs import Output, check_outputs, write_files
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_files
 
     prefix = args.out_prefix
     suffixes = (".csv", ".md") if args.table == "fig4_peaks" else (".csv", ".md", ".tex")

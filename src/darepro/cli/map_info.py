@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     from darepro.world.starts import start_cells
 
     if args.picture is not None:
-        from darepro.outputs import Output, check_outputs
+        from darepro.output_paths import Output, check_outputs
 
         if Path(args.picture).suffix.lower() not in (".png", ".pdf", ".svg"):
             raise ConfigError(

@@ -29,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     from darepro.analysis.experiments import load_analysis_config
     from darepro.analysis.paper import load_paper_values
     from darepro.analysis.report import build_report
-    from darepro.outputs import Output, check_outputs, write_text_atomic
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_text_atomic
 
     check_outputs([Output("--out", args.out)], [args.config])
     cfg = load_analysis_config(args.config)

@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     """Draw the picture."""
     if args.out.suffix.lower() not in (".png", ".pdf"):
         raise ConfigError(f"--out: {str(args.out)!r}; expected a .png or .pdf file")
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
 
     check_outputs([Output("--out", args.out)], [args.map])
     from darepro.world.preview import show_map

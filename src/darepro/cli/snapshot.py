@@ -12,7 +12,8 @@ from darepro.cli.episode import resolve_start
 from darepro.config import load_episode_config
 from darepro.errors import ConfigError
 from darepro.experiments import DA
-from darepro.outputs import Output, check_outputs, write_bytes_atomic
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import write_bytes_atomic
 from darepro.sim.episode import Episode
 from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.distance_advantage import advantage_field

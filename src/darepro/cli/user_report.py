@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Write the outputs."""
     from darepro.analysis.user_experiment import user_experiment, write_user_outputs
-    from darepro.outputs import Output, check_outputs
+    from darepro.output_paths import Output, check_outputs
 
     check_outputs([Output("--out", args.out, "dir")], [args.config])
     try:

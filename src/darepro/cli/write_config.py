@@ -10,7 +10,8 @@ import yaml
 
 from darepro.config import MAX_NESTING, check_nesting
 from darepro.errors import ConfigError
-from darepro.outputs import Output, check_outputs, write_text_atomic
+from darepro.output_paths import Output, check_outputs
+from darepro.outputs import write_text_atomic
 
 
 def register(sub: argparse._SubParsersAction) -> None:
