@@ -157,3 +157,18 @@ def test_every_paper_map_and_planner_runs_under_1_gb(tmp_path, truth, planner):
     assert doc["explored"]
     if truth == "maze":
         assert repr(doc["d_T_m"]) == expected_row("maze", planner, 0)["d_T_m"]
+
+
+@pytest.mark.memory
+@pytest.mark.parametrize("planner", ["nf", "da", "ig"])
+@pytest.mark.parametrize("truth", ["maze", "office", "cave"])
+def test_every_paper_map_and_planner_records_under_1_gb(tmp_path, truth, planner):
+    """With --record too (docs/workflow.md, Memory limits: darepro.address_space)."""
+    out = tmp_path / "out"
+    proc = darepro_under(
+        GB_KB, "episode", "--map", f"maps/{truth}.csv", "--planner", planner, "--start",
+        "0", "--quiet", "--out", str(out), "--record", str(out / "r.rrd"), timeout=900,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert json.loads((out / "result.json").read_text())["explored"]
+    assert (out / "r.rrd").stat().st_size > 0
