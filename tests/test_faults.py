@@ -355,6 +355,7 @@ def writers(tmp: Path, bad: str) -> list[list[str]]:
         ["episode", "--map", str(MAZE), "--out", str(tmp / "e"), "--record", f"{bad}.rrd"],
         ["write-config", "{}", "--out", f"{bad}.yaml"],
         ["snapshot", "--map", str(MAZE), "--step", "1", "--out", f"{bad}.npz"],
+        ["init-experiment", bad, "--map", str(MAZE)],
     ]
 
 
@@ -371,8 +372,9 @@ def test_every_writer_refuses_a_bad_output_before_any_work(tmp_path, capsys, kin
         else:
             bad = str(tmp_path / f"dir{suffix}")
             Path(bad).mkdir(exist_ok=True)
-            if argv[0] == "episode" and "--record" not in argv:  # --out wants a directory,
-                (Path(bad) / "result.json").mkdir(exist_ok=True)  # not one in its file's place
+            held = {"episode": "result.json", "init-experiment": "config.yaml"}.get(argv[0])
+            if held and "--record" not in argv:  # a directory is wanted, not one in the
+                (Path(bad) / held).mkdir(exist_ok=True)  # place of a file it will hold
         before = sorted(p.name for p in tmp_path.iterdir())
         t0 = time.perf_counter()
         rc, _, err = run_cli(capsys, *[bad if a == target else a for a in argv])
@@ -381,7 +383,9 @@ def test_every_writer_refuses_a_bad_output_before_any_work(tmp_path, capsys, kin
         want = {
             "under a file": "is not a directory",
             "too long": "the file system allows at most",
-            "a directory": "is a directory",
+            "a directory": "exists; expected a folder"
+            if argv[0] == "init-experiment"
+            else "is a directory",
         }[kind]
         assert want in line, (argv, line)
         assert sorted(p.name for p in tmp_path.iterdir()) == before, argv
@@ -541,7 +545,7 @@ def test_a_palette_png_reads_through_its_palette(tmp_path, bits):
     assert Image.open(tmp_path / "p.png").mode == "P"
     assert walls_of(tmp_path / "p.png") == walls_of(tmp_path / "grey.png")
     room = import_raster(tmp_path / "p.png", RasterOptions(resolution_m=0.1))
-    assert room.interior_area_m2 == pytest.approx(7.4 * 5.4 - 0.3 * 2.0)  # the inner wall
+    assert room.free_area_m2 == pytest.approx(7.4 * 5.4 - 0.3 * 2.0)  # the inner wall
     # read as their indices (0 white, 2 black, as the probe found), there would be no room
     Image.fromarray(np.asarray(Image.open(tmp_path / "p.png")), "L").save(tmp_path / "idx.png")
     with pytest.raises(MapFileError, match="no free pixels"):

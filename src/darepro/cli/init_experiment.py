@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import shutil
 from pathlib import Path
 
 from darepro.errors import ConfigError, short_repr
@@ -146,14 +145,16 @@ def _label(text: str, where: str) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Write the folder's files; refuse to overwrite any."""
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_files
     from darepro.sim.planners import get_planner
-    from darepro.world.mapfile import write_text_atomic
     from darepro.world.maps import MAP_SUFFIXES
 
     if not 1 <= args.starts <= 10:
         raise ConfigError(f"--starts: {args.starts}; expected 1 to 10")
     snakefile = darepro_snakefile(args.workflow)
     folder: Path = args.dir
+    check_outputs([Output("DIR", folder, "dir")])  # before the folder is looked at
     if folder.exists() and not folder.is_dir():
         raise ConfigError(f"{folder}: not a folder")
     name = _label(args.name or folder.resolve().name, "--name" if args.name else str(folder))
@@ -204,19 +205,15 @@ def run(args: argparse.Namespace) -> int:
         starts=args.starts,
         last=args.starts - 1,
     )
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for src, dst in copies.items():
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, dst)
-        written.append(dst)
+    files = [(dst, src.read_bytes()) for src, dst in copies.items()]
     if not args.map and not args.planner:
-        (folder / "planners").mkdir(exist_ok=True)
-        write_text_atomic(folder / "planners" / "straight.py", PLANNER)
-        written.append(folder / "planners" / "straight.py")
-    write_text_atomic(folder / "config.yaml", text)
-    write_text_atomic(folder / "Snakefile", SNAKEFILE.format(name=name, snakefile=str(snakefile)))
-    written += [folder / "config.yaml", folder / "Snakefile"]
+        files.append((folder / "planners" / "straight.py", PLANNER.encode("utf-8")))
+    files.append((folder / "config.yaml", text.encode("utf-8")))
+    snake = SNAKEFILE.format(name=name, snakefile=str(snakefile))
+    files.append((folder / "Snakefile", snake.encode("utf-8")))
+    check_outputs([Output("DIR", path) for path, _ in files], args.map)
+    write_files(files)  # every file of the folder, or none
+    written = [path for path, _ in files]
     for path in written:
         print(f"wrote {path}")
     print(f"next: cd {folder} && snakemake --cores 2   (results in {folder}/results/user/{name}/)")
