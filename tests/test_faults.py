@@ -493,6 +493,31 @@ def test_a_full_disk_ends_in_one_line_naming_the_file_with_the_old_file_intact(t
 
 
 @pytest.mark.limits
+def test_a_disk_that_fills_during_a_recording_keeps_the_old_recording_and_result(tmp_path):
+    out, rec = tmp_path / "o", tmp_path / "r.rrd"
+    write(rec, b"old recording")
+    write(out / "result.json", "{}")
+    proc = darepro("episode", "--map", MAZE, "--out", out, "--record", rec, "--quiet",
+                   fsize=2 << 20)  # fmt: skip
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    line = one_error_line(proc.stderr)
+    assert "--record: cannot write" in line and "(ulimit -f 2048" in line
+    assert rec.read_bytes() == b"old recording" and (out / "result.json").read_text() == "{}"
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["o", "r.rrd", "result.json"]
+
+
+@pytest.mark.limits
+def test_import_map_on_a_full_disk_keeps_the_old_map_and_its_starts(tmp_path, capsys):
+    assert run_cli(capsys, "export-map", MAZE, "--resolution", "0.05", "--out",
+                   tmp_path / "maze.yaml")[0] == 0  # fmt: skip
+    old = write(tmp_path / "m.csv", "0,0,1,1\n")
+    proc = darepro("import-map", tmp_path / "maze.yaml", "--out", old, fsize=20_480)
+    assert proc.returncode == 2
+    assert "m.csv: file too large for the file-size limit" in one_error_line(proc.stderr)
+    assert old.read_text() == "0,0,1,1\n" and not (tmp_path / "m.starts.csv").exists()
+
+
+@pytest.mark.limits
 def test_a_full_disk_refuses_a_recording_at_start(tmp_path):
     proc = darepro(
         "episode",
