@@ -72,10 +72,6 @@ class StartLocationError(DareproError):
     """A start location is not a free interior cell of the map."""
 
 
-class EpisodeError(DareproError):
-    """An episode cannot run (for example, nothing to explore)."""
-
-
 class PlannerError(DareproError):
     """A planner from outside darepro (a plugin) raised, or left the interpreter.
 

@@ -579,10 +579,6 @@ class EpisodeRecorder:
         self._had_prediction = True
         return True
 
-    def _set_time(self, step: int, dmm: int) -> None:
-        self.rec.set_time("step", sequence=step)
-        self.rec.set_time("distance_mm", sequence=dmm)
-
     # ------------------------------------------------------------------ columns
     def flush(self) -> None:
         """Send the buffered steps to the stream in columns."""
