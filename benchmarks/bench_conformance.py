@@ -86,18 +86,14 @@ def _warm_up(config: object) -> None:
     import dataclasses
 
     from darepro.config import EpisodeConfig, PlannerConfig
-    from darepro.sim.episode import run_episode
-    from darepro.sim.planners import resolve_planner_config
-    from darepro.world import load_world
-    from darepro.world.starts import start_cells
+    from darepro.sim.setup import prepare
 
     assert isinstance(config, EpisodeConfig)
     for name in ("nf", "da", "ig", "tsp"):
         planner = config.planner if config.planner.name == name else PlannerConfig(name)
-        cfg = resolve_planner_config(dataclasses.replace(config, planner=planner, max_steps=40))
-        w = load_world(ROOT / "maps" / "maze.csv", cfg)
-        cell = start_cells(w, None, cfg.protocol.starts, cfg.protocol.starts_seed)[0]
-        run_episode(w, (int(cell[0]), int(cell[1])), cfg)
+        cfg = dataclasses.replace(config, planner=planner, max_steps=40)
+        for _ in prepare(cfg, ROOT / "maps" / "maze.csv", 0).episode().run():
+            pass
 
 
 if __name__ == "__main__":

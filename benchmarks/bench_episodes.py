@@ -28,16 +28,14 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 from darepro.config import EpisodeConfig, PlannerConfig
-from darepro.sim.episode import Episode
-from darepro.world import load_world
-from darepro.world.starts import start_cells
+from darepro.sim.setup import Setup
 from darepro.world.truth import build_world
 from synthetic import room_grid
 
 
 def run_one(world, start, cfg):
     """Run one episode; return its result, per-plan times (s), wall and CPU time (s)."""
-    ep = Episode(world, start, cfg)
+    ep = Setup(cfg).episode(world, start)
     plan_s = []
     t0, c0 = time.perf_counter(), time.process_time()
     for rec in ep.run():
@@ -142,14 +140,15 @@ def main() -> None:
     args = ap.parse_args()
 
     cfg0 = EpisodeConfig()
+    setup = Setup(cfg0)
     if args.map is None:
         walls = room_grid()
         world = build_world(walls, cfg0.grid, cfg0.sensor.max_range_m)
-        starts = start_cells(world, None)
+        starts = setup.start_cells(world, None)
         name = walls.name
     else:
-        world = load_world(args.map, cfg0)
-        starts = start_cells(world, args.map)
+        world = setup.world(args.map)
+        starts = setup.start_cells(world, args.map)
         name = str(args.map)
     print(
         f"map: {name}, {len(world.walls)} walls, grid {world.frame.shape}, "
@@ -159,7 +158,8 @@ def main() -> None:
     # that no planner's first timed episode pays for compiling its kernels.
     for planner in ["nf", *args.planners.split(",")]:
         cfg_warm = EpisodeConfig(planner=planner_config(planner), max_steps=40)
-        for _ in Episode(world, (int(starts[0][0]), int(starts[0][1])), cfg_warm).run():
+        start0 = (int(starts[0][0]), int(starts[0][1]))
+        for _ in Setup(cfg_warm).episode(world, start0).run():
             pass
 
     if args.profile:

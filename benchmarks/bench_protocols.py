@@ -17,12 +17,9 @@ import dataclasses
 import time
 
 from darepro.analysis.ablation import row_by_name, settings, signature
-from darepro.cli.episode import apply_sets
-from darepro.config import EpisodeConfig, PlannerConfig
-from darepro.sim.episode import run_episode
+from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
 from darepro.sim.planners import planner_params_type
-from darepro.world import load_world
-from darepro.world.starts import start_cells
+from darepro.sim.setup import prepare
 
 
 def main() -> None:
@@ -42,13 +39,13 @@ def main() -> None:
         cfg = apply_sets(base, settings(on, args.planner))
         if args.max_steps is not None:
             cfg = dataclasses.replace(cfg, max_steps=args.max_steps)
-        world = load_world(args.map, cfg)
-        p = cfg.protocol
-        cells = start_cells(world, args.map, p.starts, p.starts_seed)
-        start = (int(cells[args.start][0]), int(cells[args.start][1]))
+        episode = prepare(cfg, args.map, args.start).episode()
         t0 = time.perf_counter()
-        res = run_episode(world, start, cfg)
+        for _ in episode.run():
+            pass
         dt = time.perf_counter() - t0
+        res = episode.result
+        assert res is not None
         print(
             f"{name:18s} {signature(on, args.planner):30s} {args.planner} d_T={res.d_T_m:8.1f} m "
             f"steps={res.steps:6d} plans={res.plans:5d} {res.termination} "

@@ -111,7 +111,7 @@ def main() -> None:
         f"world of the image map: {time.perf_counter() - t0:.2f} s, "
         f"{slam.interior_area_m2:.1f} m² interior"
     )
-    office = load_world("maps/office.csv", cfg)
+    office = load_world("maps/office.csv", cfg.grid, cfg.sensor.max_range_m)
     worlds = {
         "office": (office, tuple(int(v) for v in start_cells(office, "maps/office.csv")[0])),
         "image": (slam, tuple(int(v) for v in start_cells(slam, None)[0])),

@@ -90,7 +90,7 @@ def main() -> None:
         world = build_world(walls, cfg.grid, cfg.sensor.max_range_m)
         name = f"synthetic {walls.name}"
     else:
-        world = load_world(map_path, cfg)
+        world = load_world(map_path, cfg.grid, cfg.sensor.max_range_m)
         name = str(map_path)
     start = tuple(int(v) for v in start_cells(world, map_path)[args.start])
     settings = RecordingConfig(grid_every=args.grid_every, ray_stride=args.ray_stride)

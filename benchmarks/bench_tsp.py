@@ -24,9 +24,7 @@ import numpy as np
 
 import darepro.sim.planners.tsp as tsp
 from darepro.config import EpisodeConfig, PlannerConfig
-from darepro.sim.episode import Episode
-from darepro.world import load_world
-from darepro.world.starts import start_cells
+from darepro.sim.setup import prepare
 
 
 def cost(d, order):
@@ -43,8 +41,7 @@ def main() -> None:
 
     params = {"max_clusters": args.max_clusters, "solver": "elkai"}
     cfg = EpisodeConfig(planner=PlannerConfig("tsp", params), max_steps=args.steps)
-    world = load_world(args.map, cfg)
-    start = tuple(int(v) for v in start_cells(world, args.map)[0])
+    episode = prepare(cfg, args.map, 0).episode()
     matrices = []
     solve = tsp.open_tour
 
@@ -54,7 +51,7 @@ def main() -> None:
         return solve(d, solver, lkh_runs, exact_up_to)
 
     tsp.open_tour = recording
-    for _ in Episode(world, start, cfg).run():
+    for _ in episode.run():
         pass
     tsp.open_tour = solve
     matrices = matrices[:: args.every]

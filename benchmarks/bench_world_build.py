@@ -1,6 +1,6 @@
 """Benchmark building the simulator's world of a big image map: the segment index's grid
 walk (``truth.build_segment_index``) against the STRtree query it replaced
-(``truth.segment_index_reference``), in one run, with the index checked equal.
+(``segment_index_reference``), in one run, with the index checked equal.
 
 Usage::
 
@@ -14,17 +14,21 @@ segments once imported. "world" is ``build_world`` (raster, interior, segment in
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the oracles
+
 from bench_raster import RES, slam_like
 from darepro.config import EpisodeConfig
 from darepro.world import truth
 from darepro.world.maps import import_raster
 from darepro.world.raster import write_map_server
+from oracles import segment_index_reference
 
 
 def best_of(repeats: int, fn, *args) -> tuple[float, object]:
@@ -49,12 +53,12 @@ def main() -> None:
     reach = cfg.sensor.max_range_m
     frame = truth.frame_for(walls, cfg.grid)
     t_new, new = best_of(args.repeats, truth.build_segment_index, walls.segments, frame, reach)
-    t_ref, ref = best_of(args.repeats, truth.segment_index_reference, walls.segments, frame, reach)
+    t_ref, ref = best_of(args.repeats, segment_index_reference, walls.segments, frame, reach)
     assert isinstance(new, truth.SegmentIndex) and isinstance(ref, truth.SegmentIndex)
     same = np.array_equal(new.starts, ref.starts) and np.array_equal(new.items, ref.items)
     t_world, _ = best_of(args.repeats, truth.build_world, walls, cfg.grid, reach)
     real = truth.build_segment_index
-    truth.build_segment_index = truth.segment_index_reference  # the world as it was built
+    truth.build_segment_index = segment_index_reference  # the world as it was built
     try:
         t_world_ref, _ = best_of(args.repeats, truth.build_world, walls, cfg.grid, reach)
     finally:

@@ -26,8 +26,7 @@ from darepro.analysis.ablation import (
     signature,
     table_markdown,
 )
-from darepro.cli.episode import apply_sets
-from darepro.config import EpisodeConfig, PlannerConfig, load_episode_config
+from darepro.config import EpisodeConfig, PlannerConfig, apply_sets, load_episode_config
 from darepro.errors import DareproError
 from darepro.sim.planners import planner_params_type, resolve_planner_config
 

@@ -10,7 +10,7 @@ from darepro.config import EpisodeConfig, PlannerConfig
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
 from darepro.sim.episode import Episode
 from darepro.sim.mapping import Footprint
-from darepro.sim.planners import PlanningContext, get_planner
+from darepro.sim.planners import get_planner
 from darepro.sim.planners.tsp import open_tour
 from darepro.sim.robot_map import RobotMap
 from darepro.world.mapfile import WallMap
@@ -38,7 +38,7 @@ def _three_rooms(planner, params=None):
     start = tuple(int(v) for v in w.frame.cell_of((robot_x, 1.625)))
     m.observe(Footprint(patch, 0, 0), start)
     ep = Episode(w, start, cfg)
-    ctx = PlanningContext(start, m, w.frame, ep.config, ep.services, 0)
+    ctx = ep.planning_context(start, m, 0)
     return w, ctx, robot_x
 
 
@@ -52,7 +52,7 @@ def test_tsp_sweeps_the_rooms_in_order_where_nf_zig_zags(between):
     # Doors at -6, -2, +3 m. NF takes B (2 m), then A, then crosses back to C: 2 + 4 + 9 =
     # 15 m. The shortest open tour is C, B, A: 3 + 5 + 4 = 12 m.
     w, ctx, rx = _three_rooms("tsp", {"between": between})
-    d = get_planner("tsp").bind(ctx.config.planner.params)(ctx)
+    d = get_planner("tsp").bind({"between": between})(ctx)
     assert _door_of(w, d.goal, rx) == "C"
     order = [_door_of(w, c, rx) for c in d.candidates[np.argsort(-d.candidate_scores)]]
     assert order == ["C", "B", "A"]
@@ -80,7 +80,7 @@ def test_solvers_agree_with_the_exact_tour_on_a_line(solver):
 
 def test_igsqrt_is_lambda_sqrt_gain_minus_distance():
     _, ctx, _ = _three_rooms("igsqrt", {"lambda_m": 2.0})
-    d = get_planner("igsqrt").bind(ctx.config.planner.params)(ctx)
+    d = get_planner("igsqrt").bind({"lambda_m": 2.0})(ctx)
     s = ctx.frame.cell_size
     score = 2.0 * math.sqrt(d.info["gain_cells"] * s * s) - d.info["d_m"]
     assert d.score == pytest.approx(score)

@@ -57,7 +57,7 @@ def test_the_progress_bar_starts_after_the_step_that_compiles(
     from darepro.cli.episode import Progress
     from darepro.world import load_world
 
-    world = load_world(room_map, EpisodeConfig())
+    world = load_world(room_map)
     first = Progress(world, disable=True, compiling=time.perf_counter())
     assert first._bar is None  # nothing runs the bar's clock while the first step compiles
     assert Progress(world, disable=True)._bar is not None  # later episodes: at once

@@ -29,7 +29,7 @@ MAPS = Path(__file__).resolve().parent.parent / "maps"
 
 @pytest.fixture(scope="module")
 def office():
-    world = load_world(MAPS / "office.csv", EpisodeConfig())
+    world = load_world(MAPS / "office.csv")
     starts = start_cells(world, MAPS / "office.csv")
     tri = sample_clutter(world, starts, 3, "truth", 7)
     cluttered = build_world(
@@ -81,7 +81,7 @@ def test_triangles_are_solid():
 
 
 def test_seeds_same_set_for_same_inputs_different_otherwise():
-    world = load_world(MAPS / "maze.csv", EpisodeConfig())
+    world = load_world(MAPS / "maze.csv")
     starts = start_cells(world, MAPS / "maze.csv")
     base = sample_clutter(world, starts, 0, "truth", 1)
     assert np.array_equal(base, sample_clutter(world, starts, 0, "truth", 1))
@@ -108,7 +108,7 @@ def test_make_clutter_cli_writes_a_map_on_the_same_frame(tmp_path, capsys):
 
 
 def test_bad_clutter_inputs(tmp_path, capsys):
-    world = load_world(MAPS / "maze.csv", EpisodeConfig())
+    world = load_world(MAPS / "maze.csv")
     starts = start_cells(world, MAPS / "maze.csv")
     with pytest.raises(UnknownNameError, match=r"clutter role 'truh' \(did you mean 'truth'"):
         sample_clutter(world, starts, 0, "truh", 0)

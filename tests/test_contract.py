@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import darepro
+from darepro.errors import ConfigError
 from darepro.sim.planners import PlannerContractError
 
 
@@ -124,7 +125,7 @@ def test_run_episode_api():
     res = darepro.run_episode("maps/maze.csv", "nf", start=0, seed=0)
     assert isinstance(res, darepro.EpisodeResult)
     assert res.termination == "no_reachable_frontier"
-    with pytest.raises(ValueError, match="start 99 out of range"):
+    with pytest.raises(ConfigError, match="start: 99 is out of range"):
         darepro.run_episode("maps/maze.csv", "nf", start=99)
 
 

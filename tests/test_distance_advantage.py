@@ -7,12 +7,11 @@ import pytest
 
 from darepro.config import EpisodeConfig, PlannerConfig, ProtocolConfig
 from darepro.sim.episode import Episode
-from darepro.sim.planners import PlanningContext
-from darepro.sim.planners.distance_advantage import distance_advantage_exhaustive
 from darepro.sim.planners.local import local_view
 from darepro.world import load_world
 from darepro.world.mapfile import WallMap
 from darepro.world.truth import build_world
+from oracles import distance_advantage_exhaustive
 
 ROOM = (0.0, 4.0, 2.5, 6.5)  # x0, x1, y0, y1 of the room
 
@@ -93,7 +92,7 @@ def test_fig2_nearest_frontier_leaves_the_room_for_later():
 def test_branch_and_bound_equals_exhaustive_search_on_the_office():
     """At every 25th planning step of an office episode, the pruned argmax is the true one."""
     cfg = EpisodeConfig(planner=PlannerConfig("da"), max_steps=1200)
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     from darepro.world.starts import start_cells
 
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[3])
@@ -106,7 +105,7 @@ def test_branch_and_bound_equals_exhaustive_search_on_the_office():
         plans += 1
         if plans % 25:
             continue
-        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        ctx = ep.planning_context(rec.cell, rec.robot_map, rec.step)
         view = local_view(ctx)
         scores = distance_advantage_exhaustive(view, rec.cell, w.frame.shape[1])
         finite = np.isfinite(scores)
@@ -126,7 +125,7 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
     (The x branch is taken only in bins entirely on its side, so the bound never loses to
     the y branch alone; against the x branch alone the caller keeps its earlier bound.)
     """
-    from darepro.sim.planners.distance_advantage import _pair_bound
+    from oracles import pair_bound_plain
 
     rng = np.random.default_rng(0)
     for _ in range(50):
@@ -135,7 +134,7 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
         y = np.abs(x + rng.normal(0, 10, n))
         a = rng.uniform(0, 30, 20)
         b = rng.uniform(0, 30, 20)
-        bound = _pair_bound(x, y, a, b)
+        bound = pair_bound_plain(x, y, a, b)
         exact = np.minimum(a[:, None] + x[None, :], b[:, None] + y[None, :]).sum(axis=1)
         assert np.all(bound >= exact - 1e-9 * (1 + exact))
         all_y = (b[:, None] + y).sum(axis=1)
@@ -144,14 +143,14 @@ def test_pair_bound_is_an_upper_bound_no_looser_than_either_branch():
 
 def test_pair_bound_with_runs_in_registers_equals_the_reference_kernel_bit_for_bit():
     """The branch and bound's pair bound (bin sums carried while a bin repeats) against
-    _pair_bound_kernel (every cell added into its bin's slot): the same floats, on
+    the plain one (NumPy's bincount of every cell into its bin): the same floats, on
     smooth fields (long runs in one bin), noise (a new bin every cell), a constant
     difference (one bin) and differences on the bin edges."""
     from darepro.sim.planners.distance_advantage import (
         _gather_differences,
-        _pair_bound_kernel,
         _pair_bound_runs_kernel,
     )
+    from oracles import pair_bound_plain
 
     rng = np.random.default_rng(5)
     cases = []
@@ -167,10 +166,9 @@ def test_pair_bound_with_runs_in_registers_equals_the_reference_kernel_bit_for_b
         n = len(x)
         a = rng.uniform(0, 30, 25)
         b = np.concatenate([rng.uniform(0, 30, 20), a[:5] + (y - x)[:1]])
-        want = np.empty(len(a))
         got = np.empty(len(a))
         for bins in (16, 128):
-            _pair_bound_kernel(x, y, a, b, bins, want)
+            want = pair_bound_plain(x, y, a, b, bins)
             dist = np.concatenate([[np.inf], y])  # cell q + 1 of the field holds y[q]
             y2, z = np.empty(n), np.empty(n)
             lo, hi = _gather_differences(dist, np.arange(1, n + 1), x, y2, z)
@@ -187,22 +185,18 @@ def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit(extent):
     ``all``: the whole-grid graph (predictions everywhere), whose compiled searches stop
     once the window's reachable cells have settled.
     """
-    from darepro.sim.distances import WindowGraph
-    from darepro.sim.planners.distance_advantage import (
-        _argmax_distance_advantage,
-        _RestrictedGraph,
-        branch_and_bound_plain,
-    )
+    from darepro.sim.distances import RestrictedGraph, WindowGraph
+    from darepro.sim.planners.distance_advantage import _argmax_distance_advantage
     from darepro.sim.planners.local import passable_window
-    from darepro.sim.predictions import predicted_free_cells
     from darepro.world.starts import start_cells
+    from oracles import branch_and_bound_plain
 
     cfg = EpisodeConfig(
         planner=PlannerConfig("da"),
         max_steps=700,
         protocol=ProtocolConfig(prediction_extent=extent),
     )
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[1])
     ep = Episode(w, start, cfg)
     width = w.frame.shape[1]
@@ -210,11 +204,11 @@ def test_compiled_branch_and_bound_equals_the_plain_loop_bit_for_bit(extent):
     for rec in ep.run():
         if rec.decision is None or rec.step % 7:
             continue
-        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        ctx = ep.planning_context(rec.cell, rec.robot_map, rec.step)
         view = local_view(ctx)
         win = view.window
         if extent == "all":
-            graph: WindowGraph = _RestrictedGraph(predicted_free_cells(ctx), win, 8)
+            graph: WindowGraph = RestrictedGraph(ctx.predicted_free(), win, 8)
             origin = (0, 0)
         else:
             graph = WindowGraph(passable_window(view))

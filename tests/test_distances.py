@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from darepro.reference import path_lengths_reference
 from darepro.sim.distances import WindowGraph, distance_field
+from oracles import path_lengths_reference
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -44,21 +44,21 @@ def test_pairwise_sum_is_numpys_sum_to_the_bit():
 
 
 def test_a_search_stopped_when_its_watched_cells_settle_gives_them_their_final_distance():
-    from darepro.sim.distances import _dial_kernel
+    from darepro.sim.distances import dial
 
     rng = np.random.default_rng(5)
     for _ in range(20):
         p = rng.random((40, 50)) > 0.25
         g = WindowGraph(p)
-        src = int(rng.choice(np.flatnonzero(g._passable)))
-        full = g._blank.copy()
-        _dial_kernel(src, full, g._buckets, g._ortho, g._diag, g._passable, -1)
-        watched = np.zeros_like(g._passable)
+        src = int(rng.choice(np.flatnonzero(g.passable)))
+        full = g.blank.copy()
+        dial(src, full, g.buckets, g.ortho, g.diag, g.passable, -1)
+        watched = np.zeros_like(g.passable)
         watched.reshape(42, 52)[5:20, 10:30] = True
         reached = watched & np.isfinite(full)
-        part = g._blank.copy()
+        part = g.blank.copy()
         n = int(reached.sum())
-        _dial_kernel(src, part, g._buckets, g._ortho, g._diag, watched, n)
+        dial(src, part, g.buckets, g.ortho, g.diag, watched, n)
         assert np.array_equal(part[reached], full[reached])
         if n and reached.sum() < np.isfinite(full).sum():
             assert np.isinf(part).sum() >= np.isinf(full).sum()  # it stopped no later

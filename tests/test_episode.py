@@ -120,7 +120,7 @@ def test_compiled_decision_check_passes_only_what_the_contract_passes():
     import dataclasses
 
     from darepro.sim.episode import _plainly_valid
-    from darepro.sim.planners import PlannerContractError, PlanningContext, check_decision
+    from darepro.sim.planners import PlannerContractError, check_decision
 
     w, start = world_of("l_room_with_door")
     cfg = EpisodeConfig(max_steps=60)
@@ -130,7 +130,7 @@ def test_compiled_decision_check_passes_only_what_the_contract_passes():
         d = rec.decision
         if d is None or len(d.path) < 3:
             continue
-        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, ep.config, ep.services, rec.step)
+        ctx = ep.planning_context(rec.cell, rec.robot_map, rec.step)
         assert _plainly_valid(d, ctx)
         check_decision(d, ctx, "nf")
         p = d.path

@@ -10,6 +10,7 @@ episode produced.
 import numpy as np
 import pytest
 
+import oracles
 from catalogue import world_of
 from darepro.config import EpisodeConfig, PlannerConfig
 from darepro.sim import episode as episode_module
@@ -67,10 +68,10 @@ def test_information_gain_with_and_without_the_footprint_cache(name, monkeypatch
 
 def test_distance_advantage_with_and_without_the_compiled_branch_and_bound(monkeypatch):
     cfg = EpisodeConfig(planner=PlannerConfig("da"), max_steps=500)
-    w = load_world("maps/maze.csv", cfg)
+    w = load_world("maps/maze.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/maze.csv")[2])
     fast = run_episode(w, start, cfg)
-    monkeypatch.setattr(da, "_argmax_distance_advantage", da.branch_and_bound_plain)
+    monkeypatch.setattr(da, "_argmax_distance_advantage", oracles.branch_and_bound_plain)
     plain = run_episode(w, start, cfg)
     assert fast.plans > 100
     _same(fast, plain)
@@ -78,11 +79,11 @@ def test_distance_advantage_with_and_without_the_compiled_branch_and_bound(monke
 
 def test_nearest_frontier_with_and_without_the_compiled_mapping_and_check(monkeypatch):
     cfg = EpisodeConfig(max_steps=1500)
-    w = load_world("maps/maze.csv", cfg)
+    w = load_world("maps/maze.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/maze.csv")[1])
     fast = run_episode(w, start, cfg)
-    monkeypatch.setattr(mapping, "integrate", mapping.integrate_plain)
-    monkeypatch.setattr(robot_map, "integrate", mapping.integrate_plain)
+    monkeypatch.setattr(mapping, "integrate", oracles.integrate_plain)
+    monkeypatch.setattr(robot_map, "integrate", oracles.integrate_plain)
     monkeypatch.setattr(episode_module, "_plainly_valid", lambda d, ctx: False)
     plain = run_episode(w, start, cfg)
     assert fast.plans > 300

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-from darepro.sim.frontiers import frontier_mask, update_frontiers, update_frontiers_plain
+from darepro.sim.frontiers import frontier_mask, update_frontiers
+from oracles import update_frontiers_plain
 
 
 def test_frontier_definition_on_a_tiny_grid():

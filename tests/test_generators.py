@@ -8,7 +8,7 @@ import pytest
 from skimage.measure import label
 
 from darepro.cli import main
-from darepro.config import EpisodeConfig, GridConfig
+from darepro.config import GridConfig
 from darepro.errors import ConfigError, UnknownNameError
 from darepro.world import load_world
 from darepro.world.generators import environment_names, get_environment, make_map, maze
@@ -72,7 +72,7 @@ def test_committed_maps_and_starts_regenerate_byte_identically(worlds, name, tmp
 
 @pytest.mark.parametrize("name", ["office", "cave", "maze"])
 def test_committed_starts_are_ten_farthest_point_interior_cells(name):
-    world = load_world(MAPS / f"{name}.csv", EpisodeConfig())
+    world = load_world(MAPS / f"{name}.csv")
     cells = read_starts(starts_path_for(MAPS / f"{name}.csv"), world)
     assert cells.shape == (10, 2)
     assert np.array_equal(cells, farthest_point_starts(world, 10, seed=0))

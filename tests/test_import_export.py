@@ -11,7 +11,6 @@ import pytest
 import yaml
 
 from darepro.cli import main
-from darepro.config import EpisodeConfig
 from darepro.world import load_world
 from darepro.world.mapfile import read_segments
 from darepro.world.raster import decimal_places
@@ -45,7 +44,7 @@ def test_export_accepts_the_image_as_out_and_writes_the_yaml_beside_it(tmp_path,
     doc = yaml.safe_load((tmp_path / "plan.yaml").read_text())
     assert doc["image"] == image and (tmp_path / image).exists()
     assert (tmp_path / "plan.starts.csv").exists()
-    world = load_world(tmp_path / "plan.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "plan.yaml")
     read_starts(tmp_path / "plan.starts.csv", world)  # the starts fit the exported map
 
 
@@ -95,7 +94,7 @@ def test_a_bare_image_import_notes_the_origin_it_assumed(exported, capsys):
     [note] = capsys.readouterr().err.strip().splitlines()
     assert note.startswith(f"darepro: note: {pgm} is a bare image: origin 0,0,0 assumed")
     assert "has origin [-0.5, -0.5, 0.0]" in note
-    world = load_world(out, EpisodeConfig())
+    world = load_world(out)
     assert len(read_starts(exported / "new.starts.csv", world)) == 10
 
 

@@ -9,7 +9,6 @@ import pytest
 from catalogue import CATALOGUE, world_of
 from darepro.config import EpisodeConfig, PlannerConfig, PredictionConfig, SensorConfig
 from darepro.grid import UNKNOWN
-from darepro.reference import naive_footprint_reference, path_gain_reference
 from darepro.sim.episode import Episode, run_episode
 from darepro.sim.gain import (
     FootprintCache,
@@ -18,7 +17,6 @@ from darepro.sim.gain import (
     naive_footprint,
     occluders_of,
     pack_rows,
-    pack_rows_plain,
     ray_table,
     region_layers,
     tree_gains,
@@ -27,17 +25,15 @@ from darepro.sim.gain import (
     true_footprint,
 )
 from darepro.sim.paths import PathSearch, clearance, wall_penalty
-from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.information_gain import (
     InformationGainParams,
-    _footprints,
-    _preference,
     _preferred,
     gains_along_paths,
 )
 from darepro.sim.planners.local import _window_candidates, local_view, prediction_patch
 from darepro.world import load_world
 from darepro.world.starts import start_cells
+from oracles import naive_footprint_reference, pack_rows_plain, path_gain_reference, preference
 
 
 def _ig(lam, gain="naive", **kw):
@@ -57,7 +53,7 @@ def test_lambda_zero_is_nearest_frontier_on_the_catalogue(name, gain):
 @pytest.mark.parametrize("gain", ["naive", "true"])
 def test_lambda_zero_is_nearest_frontier_on_the_office(gain):
     cfg = EpisodeConfig(max_steps=1500)
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[4])
     nf = run_episode(w, start, cfg)
     ig = run_episode(w, start, EpisodeConfig(max_steps=1500, planner=_ig(0.0, gain)))
@@ -275,7 +271,7 @@ def test_change_sums_are_the_prefix_sums_of_the_changed_occluders():
 
 
 def test_true_footprints_in_batch_equal_the_episode_scan_and_mapping():
-    w = load_world("maps/office.csv", EpisodeConfig())
+    w = load_world("maps/office.csv")
     sensor = SensorConfig(n_rays=720)
     cache = FootprintCache(w, w.frame, 1.1, sensor, capacity=16)
     cells = np.flatnonzero(w.interior.ravel())[::997]
@@ -346,7 +342,7 @@ def test_default_gain_is_within_five_percent_of_exact_on_office_paths(gain):
     """Defaults (every path cell; 360 naive rays, 720 true beams) against every cell and all
     720 rays, for every window frontier at every 60th plan of an office episode."""
     cfg = EpisodeConfig(planner=_ig(4.0, gain), max_steps=1800)
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[2])
     ep = Episode(w, start, cfg)
     default = InformationGainParams(gain=gain)
@@ -359,16 +355,12 @@ def test_default_gain_is_within_five_percent_of_exact_on_office_paths(gain):
         plans += 1
         if plans % 60:
             continue
-        ctx = PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, rec.step)
+        ctx = ep.planning_context(rec.cell, rec.robot_map, rec.step)
         view = local_view(ctx)
         if len(view.candidates) == 0:
             continue
-        g0 = gains_along_paths(
-            ctx, view, view.search, view.candidates, default, _footprints(ctx, default)
-        )
-        g1 = gains_along_paths(
-            ctx, view, view.search, view.candidates, exact, _footprints(ctx, exact)
-        )
+        g0 = gains_along_paths(ctx, view.search, view.candidates, default, view)
+        g1 = gains_along_paths(ctx, view.search, view.candidates, exact, view)
         rel.append(np.abs(g0 - g1) / np.maximum(g1, 1))
     rel = np.concatenate(rel)
     assert len(rel) > 500
@@ -378,7 +370,7 @@ def test_default_gain_is_within_five_percent_of_exact_on_office_paths(gain):
 
 def test_naive_gain_uses_predictions():
     cfg = EpisodeConfig(planner=_ig(4.0), max_steps=300)
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[1])
     a = run_episode(w, start, cfg)
     b = run_episode(
@@ -398,7 +390,7 @@ def test_the_preferred_candidate_is_the_first_of_the_preference_order():
         scores = rng.integers(-2, 3, size=k).astype(np.float64)  # many ties
         scores[rng.random(k) < 0.1] = np.nan
         nearest = int(goals[rng.integers(k)]) if rng.random() < 0.7 else None
-        want = int(_preference(goals, scores, nearest)[0])
+        want = int(preference(goals, scores, nearest)[0])
         assert _preferred(goals, scores, -1 if nearest is None else nearest) == want
 
 

@@ -5,9 +5,9 @@ import pytest
 
 from catalogue import random_walls, world_of
 from darepro.config import GridConfig, SensorConfig
-from darepro.reference import scan_reference
 from darepro.sim.lidar import first_ray_angle, scan
 from darepro.world.truth import build_world
+from oracles import scan_reference
 
 
 def _free_points(world, rng, k):

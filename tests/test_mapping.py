@@ -8,10 +8,10 @@ import pytest
 from catalogue import CATALOGUE, random_walls, world_of
 from darepro.config import GridConfig, SensorConfig
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-from darepro.reference import footprint_reference
 from darepro.sim.lidar import scan
 from darepro.sim.mapping import footprint, integrate
 from darepro.world.truth import build_world
+from oracles import footprint_reference
 
 
 def _check_against_truth(world, fp):
@@ -107,7 +107,8 @@ def test_known_cells_never_change():
 
 def test_compiled_integrate_equals_the_numpy_masks():
     """The compiled integration against the plain masks, patches overhanging the grid too."""
-    from darepro.sim.mapping import Footprint, integrate_plain
+    from darepro.sim.mapping import Footprint
+    from oracles import integrate_plain
 
     rng = np.random.default_rng(11)
     a = rng.choice([UNKNOWN, FREE, OCCUPIED], size=(40, 50), p=[0.7, 0.2, 0.1]).astype(np.uint8)

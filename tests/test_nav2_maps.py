@@ -15,7 +15,6 @@ import pytest
 from scipy import ndimage
 
 from darepro.cli import main
-from darepro.config import EpisodeConfig
 from darepro.world import load_world
 from darepro.world.maps import import_raster
 from darepro.world.raster import RasterOptions, write_map_server
@@ -56,7 +55,7 @@ def test_the_depot_s_sub_cell_gaps_are_no_leaks(nav2_dir):
     outside[:, :12] = outside[:, -12:] = True
     assert (outside & (img == 0)).sum() > 100  # free pixels beyond the outer wall ...
     assert not (outside & imp.interior).any()  # ... none of them in the interior
-    world = load_world(nav2_dir / "depot.yaml", EpisodeConfig())
+    world = load_world(nav2_dir / "depot.yaml")
     assert ndimage.label(world.interior, structure=np.ones((3, 3), bool))[1] == 1
 
 
@@ -67,7 +66,7 @@ def test_the_warehouse_floor_runs_to_the_image_edge_which_bounds_it(nav2_dir):
     edge, meaning = imp.notes()
     assert "the interior reaches the image's edge along 14.01 m" in edge
     assert "a floor that runs out of the image" in edge and "the image's edge is a wall" in meaning
-    world = load_world(nav2_dir / "warehouse.yaml", EpisodeConfig())
+    world = load_world(nav2_dir / "warehouse.yaml")
     assert ndimage.label(world.interior, structure=np.ones((3, 3), bool))[1] == 1
     assert world.interior_area_m2 == pytest.approx(imp.free_area_m2, rel=0.1)
 

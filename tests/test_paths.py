@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-from darepro.reference import path_lengths_reference
 from darepro.sim.paths import PathSearch, clearance, update_penalty, wall_penalty
+from oracles import path_lengths_reference
 
 
 def _random_grid(rng, shape=(40, 50), p_free=0.75):
@@ -120,7 +120,7 @@ def test_compiled_penalty_update_equals_scipy_recompute_at_every_cap(cap, p_free
 def test_search_settles_exactly_as_the_plain_reference(seed):
     # The compiled search (distance buckets and a heap) against heapq: the same
     # settle order, predecessors, step counts and penalties, with every stopping rule.
-    from darepro.reference import dijkstra_reference
+    from oracles import dijkstra_reference
 
     rng = np.random.default_rng(300 + seed)
     g = _random_grid(rng, shape=(35, 45), p_free=0.8)
@@ -159,7 +159,7 @@ def test_search_settles_exactly_as_the_plain_reference(seed):
 def test_search_whose_queue_fills_up_grows_it_and_settles_the_same(conn):
     # An open grid (many equal lengths, ties down to the index) and a queue far too small
     # to start with: the search starts again with larger arrays and matches the reference.
-    from darepro.reference import dijkstra_reference
+    from oracles import dijkstra_reference
 
     rng = np.random.default_rng(41)
     g = _random_grid(rng, shape=(30, 40), p_free=1.0)
@@ -191,8 +191,8 @@ def test_search_clears_its_int32_states_when_the_stamps_run_out(monkeypatch):
     # The per-cell states are int32 stamps; when they would overflow the search clears them
     # and starts counting again, and every search still settles as the reference. A result
     # of a search before the wrap stays stale: its validity follows the searches run.
-    from darepro.reference import dijkstra_reference
     from darepro.sim import paths
+    from oracles import dijkstra_reference
 
     monkeypatch.setattr(paths, "_STAMP_LIMIT", 3)
     rng = np.random.default_rng(7)

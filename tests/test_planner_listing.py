@@ -49,7 +49,7 @@ def test_an_unreadable_module_is_imported_instead(monkeypatch):
 
     monkeypatch.setattr(_listing._Module, "of", staticmethod(unreadable))
     monkeypatch.setattr(_listing, "sys", type("S", (), {"modules": {}}))  # nothing imported yet
-    got = _listing.builtin_infos(planners.__path__, planners._SHARED_MODULES)
+    got = _listing.builtin_infos(planners.__path__, planners._SHARED_MODULES, planners._REGISTRY)
     assert got and all(expected[i.name] == i for i in got)
 
 

@@ -97,13 +97,12 @@ def _corridor_with_far_frontier():
 def test_a_far_frontier_outside_the_window_is_still_chosen(planner):
     """No planner may end the episode while a frontier is reachable, however far."""
     from darepro.sim.episode import Episode
-    from darepro.sim.planners import PlanningContext
 
     w, m, start, cfg = _corridor_with_far_frontier()
     cfg = EpisodeConfig(planner=PlannerConfig(planner))
     assert m.n_frontier > 0
     ep = Episode(w, start, cfg)
-    ctx = PlanningContext(start, m, w.frame, cfg, ep.services, 0)
+    ctx = ep.planning_context(start, m, 0)
     decision = get_planner(planner).bind(cfg.planner.params)(ctx)
     assert decision is not None
     assert w.frame.center_of(decision.goal)[0] > 55.0

@@ -9,9 +9,9 @@ from darepro.sim.predictions import (
     Window,
     local_window,
     predict,
-    predict_plain,
     window_half_cells,
 )
+from oracles import predict_plain, within_range_of_known_plain
 
 
 def _partial_map(world, rng):
@@ -75,7 +75,7 @@ def test_predictions_come_from_the_prediction_environment():
 
 def test_range_of_known_space_equals_scipy_s_distance_transform():
     """The compiled transform marks exactly the cells SciPy's puts within c_p."""
-    from darepro.sim.predictions import _within_range_of_known, _within_range_of_known_plain
+    from darepro.sim.predictions import _within_range_of_known
 
     rng = np.random.default_rng(1)
     for _ in range(80):
@@ -86,7 +86,7 @@ def test_range_of_known_space_equals_scipy_s_distance_transform():
         r0, c0 = int(rng.integers(0, h)), int(rng.integers(0, w))
         win = Window(r0, int(rng.integers(r0 + 1, h + 1)), c0, int(rng.integers(c0 + 1, w + 1)))
         for c_p in (0.5, 1.0, math.sqrt(2.0), 2.2, 5.0, math.sqrt(50.0), 20.0, 63.7):
-            want = _within_range_of_known_plain(grid, win, c_p)
+            want = within_range_of_known_plain(grid, win, c_p)
             assert np.array_equal(_within_range_of_known(grid, win, c_p), want), (c_p, win)
 
 

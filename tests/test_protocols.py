@@ -34,12 +34,14 @@ from darepro.sim.lidar import first_ray_angle, scan
 from darepro.sim.mapping import footprint, integrate
 from darepro.sim.motion import refine, waypoints
 from darepro.sim.paths import PathSearch, clearance, wall_penalty
-from darepro.sim.planners import PlanningContext, get_planner, resolve_planner_config
-from darepro.sim.predictions import predicted_free_cells
+from darepro.sim.planners import get_planner, resolve_planner_config
 from darepro.sim.ray_mapping import RayPatch, ray_patch
 from darepro.sim.ray_mapping import integrate as integrate_rays
 from darepro.sim.rays import RaySensor, in_sight, ray_directions, seeded_directions
 from darepro.sim.robot_map import RobotMap
+from darepro.sim.rules import build_rules
+from darepro.sim.rules.environment import UniformStarts
+from darepro.sim.setup import Setup
 from darepro.world.lines import line_raster, to_cell_units
 from darepro.world.starts import farthest_point_starts, start_cells, uniform_starts
 from darepro.world.truth import build_world, rasterize_segments
@@ -101,8 +103,9 @@ def test_bad_protocol_values_name_the_key():
         from_mapping(EpisodeConfig, {"protocol": {"mapping": "rays"}})
     with pytest.raises(ConfigError, match="unknown key 'motoin'"):
         from_mapping(EpisodeConfig, {"protocol": {"motoin": "cells"}})
-    with pytest.raises(ConfigError, match=r"ties.*expected connectivity 4, got 8"):
-        from_mapping(EpisodeConfig, {"protocol": {"ties": "public"}})
+    ties = from_mapping(EpisodeConfig, {"protocol": {"ties": "public"}})
+    with pytest.raises(ConfigError, match=r"ties.*switch motion.*expected connectivity 4, got 8"):
+        build_rules(ties)
     with pytest.raises(ConfigError, match=r"sensor\.angles.*expected one of seeded, fixed"):
         from_mapping(EpisodeConfig, {"sensor": {"angles": "random"}})
 
@@ -251,8 +254,8 @@ def test_sealed_cells_are_never_predicted_free():
     )
     start = tuple(int(v) for v in np.argwhere(w.interior)[0])
     ep = Episode(w, start, cfg)
-    ctx = PlanningContext(start, RobotMap(w.frame.shape, 8), w.frame, cfg, ep.services, 0)
-    passable = predicted_free_cells(ctx)
+    ctx = ep.planning_context(start, RobotMap(w.frame.shape, 8), 0)
+    passable = ctx.predicted_free()
     assert not passable[w.sealed].any() and passable[w.interior].all()
 
 
@@ -356,7 +359,7 @@ def _two_rooms_ctx(cfg: EpisodeConfig):
     m.penalty[:] = wall_penalty(clearance(m.grid, m.clearance_cap), m.clearance_cap)
     start = tuple(int(v) for v in f.cell_of((1.125, 1.125)))
     ep = Episode(w, start, cfg)
-    return PlanningContext(start, m, f, cfg, ep.services, 0), w
+    return ep.planning_context(start, m, 0), w
 
 
 def test_nf_reaches_a_frontier_through_unknown_free_space_only_with_predicted_paths():
@@ -375,11 +378,11 @@ def test_nf_reaches_a_frontier_through_unknown_free_space_only_with_predicted_pa
 def test_prediction_extent_all_predicts_beyond_the_window():
     cfg = dataclasses.replace(_config(path_map="predicted"), prediction=_small_window())
     ctx, w = _two_rooms_ctx(cfg)
-    win = predicted_free_cells(ctx)
+    win = ctx.predicted_free()
     proto_all = ProtocolConfig(path_map="predicted", prediction_extent="all")
     cfg_all = dataclasses.replace(cfg, protocol=proto_all)
     ctx_all, _ = _two_rooms_ctx(cfg_all)
-    allp = predicted_free_cells(ctx_all)
+    allp = ctx_all.predicted_free()
     xs = w.frame.center_of(np.argwhere(np.ones(w.frame.shape, bool)))[:, 0].reshape(w.frame.shape)
     mid = w.interior & ~w.occupied & (xs > 5.0) & (xs < 8.0)
     assert not win[mid].any()  # outside the 4 m window
@@ -457,7 +460,7 @@ def _ig_ctx(protocol: ProtocolConfig, gain: str = "true"):
     ep = Episode(w, start, cfg)
     it = ep.run()
     rec = next(it)
-    return PlanningContext(rec.cell, rec.robot_map, w.frame, cfg, ep.services, 0), params
+    return ep.planning_context(rec.cell, rec.robot_map, 0), params
 
 
 def test_ig_gain_at_the_goal_only_counts_one_scan():
@@ -466,7 +469,7 @@ def test_ig_gain_at_the_goal_only_counts_one_scan():
 
     ctx, params = _ig_ctx(ProtocolConfig(ig_gain_at="goal"))
     d = information_gain(ctx, params)
-    fp = true_footprint(ctx.services.world, d.goal, ctx.services.theta0, ctx.config.sensor)
+    fp = true_footprint(ctx.services.world, d.goal, ctx.services.theta0, ctx.services.sensor)
     p = (len(fp) - 1) // 2
     n = 0
     for i, word in enumerate(fp.tolist()):
@@ -516,9 +519,7 @@ def test_public_ig_scores_as_the_public_code_counts():
         rec = next(it)
     d = rec.decision
     assert d is not None and len(d.candidates) > 1
-    ctx = PlanningContext(
-        (int(d.path[0][0]), int(d.path[0][1])), rec.robot_map, w.frame, cfg, ep.services, 0
-    )
+    ctx = ep.planning_context((int(d.path[0][0]), int(d.path[0][1])), rec.robot_map, 0)
     res = ctx.breadth_first()
     flat = d.candidates[:, 0] * w.frame.shape[1] + d.candidates[:, 1]
     steps = res.steps(flat)
@@ -546,8 +547,8 @@ def test_uniform_starts_are_seeded_interior_cells_not_farthest_point():
     office = ROOT / "maps" / "office.csv"  # has a starts file, which uniform ignores
     from darepro.world import load_world
 
-    ow = load_world(office, EpisodeConfig())
-    assert not np.array_equal(start_cells(ow, office, "uniform", 42), start_cells(ow, office))
+    ow = load_world(office)
+    assert not np.array_equal(UniformStarts(42).cells(ow, office), start_cells(ow, office))
 
 
 @pytest.mark.parametrize("env", ["maze", "cave", "office"])
@@ -555,11 +556,9 @@ def test_public_starts_are_the_public_codes_starts(env):
     """Start K is the public code's start K + 1: the traces' start cells, ``[x, y]``."""
     import json
 
-    from darepro.world import load_world
-
-    cfg = load_episode_config(PUBLIC)
-    w = load_world(ROOT / "maps" / f"{env}.csv", cfg)
-    cells = start_cells(w, None, cfg.protocol.starts, cfg.protocol.starts_seed)
+    setup = Setup(load_episode_config(PUBLIC))
+    w = setup.world(ROOT / "maps" / f"{env}.csv")
+    cells = setup.start_cells(w, None)
     assert len(cells) == w.interior.sum() and w.interior[cells[:, 0], cells[:, 1]].all()
     traces = ROOT / "tests" / "reference" / "public-code"
     seen = 0

@@ -24,7 +24,7 @@ from darepro.sim.frontiers import decimate, without_cell
 from darepro.sim.motion import RINGS, nearest_free_in_sight, waypoints
 from darepro.sim.ray_mapping import RayMapper, count_changes, integrate, ray_patch
 from darepro.sim.rays import RaySensor, first_hit, ray_directions, seeded_directions
-from darepro.world import load_world
+from darepro.sim.setup import Setup
 from darepro.world.lines import label_free_space, line_raster, public_frame, to_cell_units
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,7 +33,7 @@ PUBLIC = ROOT / "protocols" / "public_code.yaml"
 
 @pytest.fixture(scope="module")
 def maze():
-    return load_world(ROOT / "maps" / "maze.csv", load_episode_config(PUBLIC))
+    return Setup(load_episode_config(PUBLIC)).world(ROOT / "maps" / "maze.csv")
 
 
 def _sensor(w, n=360, theta0=None):
@@ -258,7 +258,8 @@ def test_breadth_first_steps_order_paths_and_sums():
                 assert tuple(path[k - 1]) == max(back, key=lambda v: (v[1], v[0]))
         reach = passable & (d >= 0)
         bf.set_targets(reach)
-        assert bf.distance_sum(src) == int((d[reach] + 1).sum())
+        one = bf.advantage_sums(np.array([src]), np.zeros(1))  # a single source: no bound
+        assert one.tolist() == [int((d[reach] + 1).sum())]
 
 
 # --------------------------------------------------------------------------------------
@@ -364,7 +365,7 @@ def test_the_queue_holds_what_the_public_codes_would():
         res = bf.search(src, targets)
         assert res.peak_queue == _peak_plain(passable, src, targets)
         bf.set_targets(targets)
-        bf.distance_sum(src)
+        bf.advantage_sums(np.array([src]), np.zeros(1))
         assert bf.last_peak == res.peak_queue
     assert res.peak_queue < queue_limit((7, 90))
     for side, full in ((60, False), (61, True)):
@@ -394,7 +395,7 @@ def test_pruned_advantage_sums_pick_the_exhaustive_best():
         bf = BreadthFirst(passable.shape)
         bf.set_passable(passable)
         n = bf.set_targets(reach)
-        every = np.array([bf.distance_sum((int(r), int(c))) for r, c in cand])
+        every = np.array([int((_bfs_plain(passable, (r, c))[reach] + 1).sum()) for r, c in cand])
         some = bf.advantage_sums(cand, dr)
         kept = some >= 0
         assert np.array_equal(some[kept], every[kept])

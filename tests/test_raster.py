@@ -145,7 +145,7 @@ def test_interior_area_matches_the_drawing_and_negate_inverts(tmp_path: Path) ->
     np.testing.assert_array_equal(load_map(tmp_path / "n.yaml").segments, imp.walls.segments)
     # The pillar is an island: outline plus hatch lines, so no free 0.25 m cell is inside it.
     assert imp.n_hatch == 10
-    world = load_world(tmp_path / "m.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "m.yaml")
     px, py = imp.raster.pixel_center_m(120, 120)
     assert not world.interior[tuple(world.frame.cell_of((px, py)))]
 
@@ -154,7 +154,7 @@ def test_lidar_hits_the_pixel_boundary_exactly(tmp_path: Path) -> None:
     img = np.full((100, 120), BLACK, np.uint8)
     img[10:90, 10:110] = WHITE  # free block: x in [0.5, 5.5], y in [0.5, 4.5] m
     write_map_server(tmp_path / "m.yaml", img, RES)
-    world = load_world(tmp_path / "m.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "m.yaml")
     cfg = EpisodeConfig().sensor
     s = scan(world.index, np.array([2.0, 2.0]), 0.0, cfg)
     assert s.hit.all()
@@ -181,7 +181,7 @@ def test_unknown_closes_the_map_and_the_image_edge_bounds_it(tmp_path: Path) -> 
     edge, meaning = free.notes()
     assert "the interior reaches the image's edge along 50.00 m" in edge
     assert "for the episode, the image's edge is a wall" in meaning
-    world = load_world(tmp_path / "u.yaml", EpisodeConfig(), raster=RasterOptions(unknown="free"))
+    world = load_world(tmp_path / "u.yaml", raster=RasterOptions(unknown="free"))
     assert world.interior_area_m2 == pytest.approx(200 * 300 * RES * RES, rel=0.1)
 
 
@@ -227,7 +227,7 @@ def test_a_gap_the_grid_closes_is_no_leak(tmp_path: Path) -> None:
     assert imp.leaks == [] and imp.gaps_closed == [] and imp.notes() == []
     assert imp.free_area_m2 == pytest.approx(INSIDE_M2, abs=3 * RES * RES)
     assert not imp.interior[:20].any() and not imp.interior[:, :20].any()
-    world = load_world(tmp_path / "leak.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "leak.yaml")
     assert one_component(world) and world.interior_area_m2 == pytest.approx(INSIDE_M2, rel=0.1)
 
 
@@ -252,7 +252,7 @@ def test_a_genuine_leak_is_named_once_and_closed_when_asked(tmp_path: Path) -> N
     assert f"would remove {imp.closure.removal()}, more than 10%" in note
     assert "no --close-gaps is suggested" in note and "--close-gaps 0" not in note
     assert "the robot explores all free space up to it" in meaning
-    world = load_world(tmp_path / "leak.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "leak.yaml")
     assert one_component(world)  # inside and outside, joined through the gap
     with pytest.raises(ConfigError, match=r"--close-gaps 0\.8 would remove .* more than 10%"):
         import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.8))
@@ -262,7 +262,7 @@ def test_a_genuine_leak_is_named_once_and_closed_when_asked(tmp_path: Path) -> N
     assert closed.free_area_m2 == pytest.approx(INSIDE_M2, rel=0.01)
     [applied] = closed.notes()
     assert "--close-gaps 0.8 closed 1 gap" in applied and "(--force-close-gaps)" in applied
-    world = load_world(tmp_path / "leak.yaml", EpisodeConfig(), raster=forced)
+    world = load_world(tmp_path / "leak.yaml", raster=forced)
     assert one_component(world) and world.interior_area_m2 < 1.01 * INSIDE_M2
     too_narrow = import_raster(tmp_path / "leak.yaml", RasterOptions(close_gaps_m=0.4))
     assert too_narrow.gaps_closed == [] and too_narrow.edge_m > 0
@@ -280,7 +280,7 @@ def test_large_map_interior_within_two_percent(tmp_path: Path) -> None:
     write_map_server(tmp_path / "big.yaml", img, RES)
     imp = import_raster(tmp_path / "big.yaml")
     assert imp.free_area_m2 == pytest.approx(drawn_free_m2(img), rel=1e-12)
-    world = load_world(tmp_path / "big.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "big.yaml")
     assert world.interior_area_m2 == pytest.approx(drawn_free_m2(img), rel=0.02)
 
 
@@ -476,9 +476,9 @@ def test_a_free_strip_narrower_than_a_cell_to_the_image_edge_is_no_leak(tmp_path
     imp = import_raster(tmp_path / "strip.yaml")
     assert imp.leaks == [] and imp.edge_m == 0 and imp.notes() == []
     assert not imp.interior[:, 0].any()  # the strip at the edge is not the interior
-    world = load_world(tmp_path / "strip.yaml", EpisodeConfig())
+    world = load_world(tmp_path / "strip.yaml")
     img[0:200, 0:4] = UNKNOWN_GREY  # the same room without the strip
     write_map_server(tmp_path / "room.yaml", img, RES)
-    room = load_world(tmp_path / "room.yaml", EpisodeConfig())
+    room = load_world(tmp_path / "room.yaml")
     assert one_component(world)
     np.testing.assert_array_equal(world.interior, room.interior)  # the same free cells

@@ -29,8 +29,8 @@ def test_office_pgm_round_trip_gives_the_same_nearest_frontier_distance(tmp_path
     img, origin = walls_to_image(read_segments(OFFICE), 0.05)
     write_map_server(tmp_path / "office.yaml", img, 0.05, origin)
     cfg = EpisodeConfig()
-    csv_world = load_world(OFFICE, cfg)
-    pgm_world = load_world(tmp_path / "office.yaml", cfg)
+    csv_world = load_world(OFFICE, cfg.grid)
+    pgm_world = load_world(tmp_path / "office.yaml", cfg.grid)
     assert pgm_world.interior_area_m2 == pytest.approx(csv_world.interior_area_m2, rel=0.03)
     starts = start_cells(csv_world, OFFICE)
     for k in range(3):

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from darepro.cli import main
-from darepro.config import EpisodeConfig, GridConfig, load_episode_config
+from darepro.config import GridConfig, load_episode_config
 from darepro.errors import ConfigError, MapFileError
 from darepro.results import ResultError, read_result, validate_result
 from darepro.world import load_world
@@ -86,7 +86,7 @@ def test_a_stray_segment_is_refused_before_allocation_naming_it(tmp_path):
     tracemalloc.start()
     try:
         with pytest.raises(MapFileError) as info:
-            load_world(m, EpisodeConfig())
+            load_world(m)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -103,7 +103,7 @@ def test_the_cell_budget_is_a_config_value_and_the_grid_settings_count(tmp_path)
     m = write(tmp_path / "box.csv", BOX)
     cfg = load_episode_config(None, grid={"cell_size_m": 0.011, "margin_m": 100})
     with pytest.raises(MapFileError, match=r"expected a larger grid.cell_size_m"):
-        load_world(m, cfg)
+        load_world(m, cfg.grid)
     assert build_world(walls, GridConfig(), 4.5).frame.shape == (204, 204)
 
 
@@ -185,12 +185,12 @@ def test_a_claim_with_an_empty_row_fails_and_with_all_rows_empty_skips(tmp_path,
 @pytest.fixture
 def no_episode(monkeypatch):
     """Make running an episode an error, so a test proves the check came first."""
-    import darepro.cli.episode as ep
+    from darepro.sim.setup import Setup
 
     def refuse(*args, **kwargs):
         raise AssertionError("the episode ran before its output paths were checked")
 
-    monkeypatch.setattr(ep, "Episode", refuse)
+    monkeypatch.setattr(Setup, "episode", refuse)
 
 
 @pytest.mark.parametrize(
@@ -253,7 +253,7 @@ def test_a_door_the_grid_closes_is_warned_reported_and_flagged(tmp_path, capsys)
     assert rc == 0 and "1 of 1 episodes did not finish" in err
     assert "False" in (tmp_path / "e.csv").read_text().splitlines()[1].split(",")
 
-    world = load_world(m, EpisodeConfig())
+    world = load_world(m)
     starts = np.array([world.frame.cell_of((1.0, 1.0))])
     info = map_info(world, starts)
     assert len(info.pockets) == 1 and info.pockets[0].xy_m[0] > 6
@@ -270,7 +270,7 @@ def test_map_info_lists_a_sealed_pocket(tmp_path, capsys):
 
 
 def test_the_committed_maps_have_no_pockets_narrow_places_or_grid_gaps():
-    world = load_world(MAZE, EpisodeConfig())
+    world = load_world(MAZE)
     from darepro.world.starts import start_cells
 
     info = map_info(world, start_cells(world, MAZE))
@@ -392,7 +392,7 @@ def test_a_binary_starts_file_is_a_clear_error(tmp_path):
     m = write(tmp_path / "box.csv", BOX)
     s = write(tmp_path / "box.starts.csv", bytes(range(128, 256)))
     with pytest.raises(MapFileError, match=r"box\.starts\.csv: not a text file"):
-        read_starts(s, load_world(m, EpisodeConfig()))
+        read_starts(s, load_world(m))
 
 
 def test_repeated_segments_are_dropped_and_counted(tmp_path):
@@ -404,7 +404,7 @@ def test_repeated_segments_are_dropped_and_counted(tmp_path):
         ",".join(r.split(",")[2:] + r.split(",")[:2]) + "\n" for r in BOX.split()
     )
     assert read_segments(write(tmp_path / "r.csv", BOX + reversed_box)).duplicates_dropped == 4
-    info = map_info(load_world(m, EpisodeConfig()))
+    info = map_info(load_world(m))
     assert info.n_segments == 4 and info.interior_cells > 0
 
 

@@ -52,7 +52,7 @@ def test_compiled_scan_integration_equals_footprint_then_observe(name):
 
 def test_compiled_scan_integration_on_the_office():
     cfg = EpisodeConfig(max_steps=400)
-    w = load_world("maps/office.csv", cfg)
+    w = load_world("maps/office.csv")
     start = tuple(int(v) for v in start_cells(w, "maps/office.csv")[3])
     res = run_episode(w, start, cfg)
     cells = [tuple(int(v) for v in c) for c in res.trajectory]

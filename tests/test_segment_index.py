@@ -2,7 +2,7 @@
 
 ``truth.build_segment_index`` finds the (bucket, segment) pairs within reach by walking
 each segment's band of buckets and deciding the pairs by their float64 distance, leaving
-the near-ties to GEOS; ``truth.segment_index_reference`` is the former shapely STRtree
+the near-ties to GEOS; ``oracles.segment_index_reference`` is the former shapely STRtree
 query of every bucket. The committed episodes depend on the index's order (the lidar
 visits the candidates in it), so the two must be equal, not merely equivalent.
 """
@@ -17,12 +17,8 @@ from darepro.config import GridConfig
 from darepro.grid import GridFrame
 from darepro.world import load_map
 from darepro.world.mapfile import WallMap
-from darepro.world.truth import (
-    _segment_box_distance,
-    build_segment_index,
-    frame_for,
-    segment_index_reference,
-)
+from darepro.world.truth import _segment_box_distance, build_segment_index, frame_for
+from oracles import segment_index_reference
 
 
 def assert_same_index(segments, frame, reach, bucket=1.0):

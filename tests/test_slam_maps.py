@@ -41,7 +41,7 @@ def _notes(err: str) -> list[str]:
 def _interior(path: Path, *flags: str) -> float:
     width = float(flags[0]) if flags else 0.0
     opts = RasterOptions(close_gaps_m=width, force_close_gaps=width > 0)
-    return load_world(path, EpisodeConfig(), raster=opts).interior_area_m2
+    return load_world(path, raster=opts).interior_area_m2
 
 
 def test_the_office_opens_whole_with_its_rooms_behind_their_doors(maps):
@@ -53,7 +53,7 @@ def test_the_office_opens_whole_with_its_rooms_behind_their_doors(maps):
     for r, c in (south_room, street, raster.pixel_of(20.0, 14.0)):
         assert imp.interior[r, c]
     assert imp.free_area_m2 > 0.95 * free.sum() * RES * RES  # all but the sub-cell slivers
-    world = load_world(maps["office"], EpisodeConfig())
+    world = load_world(maps["office"])
     assert world.interior_area_m2 == pytest.approx(imp.interior_m2, rel=0.01)
     # the doors were found as gaps, but closing them would cut the south rooms off
     assert len(imp.leaks) == 9 and {round(g.width_m, 2) for g in imp.leaks} <= {
@@ -82,7 +82,7 @@ def test_no_note_ever_suggests_a_closure_that_removes_more_than_a_tenth(maps, tm
 
 
 def test_a_closure_of_doors_is_refused_naming_the_area_unless_forced(maps, capsys):
-    before = load_world(maps["office"], EpisodeConfig()).interior_area_m2
+    before = load_world(maps["office"]).interior_area_m2
     assert main(["map-info", str(maps["office"]), "--close-gaps", "0.95"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"darepro: error: {maps['office']}: ")

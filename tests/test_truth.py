@@ -11,9 +11,9 @@ from catalogue import CATALOGUE, random_walls, world_of
 from darepro.config import GridConfig
 from darepro.errors import StartLocationError
 from darepro.grid import GridFrame
-from darepro.reference import rasterize_reference
 from darepro.world.mapfile import WallMap, read_segments
 from darepro.world.truth import TOUCH_EPS_M, build_world, frame_for, rasterize_segments
+from oracles import rasterize_reference
 
 
 @pytest.mark.parametrize("seed", range(8))

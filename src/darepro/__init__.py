@@ -20,8 +20,8 @@ from typing import Any
 __version__ = "0.1.0"
 
 _API = {
-    "run_episode": "darepro.sim.contract",
-    "check_planner": "darepro.sim.contract",
+    "run_episode": "darepro.api",
+    "check_planner": "darepro.api",
     "register_planner": "darepro.sim.planners",
     "EpisodeResult": "darepro.sim.episode",
     "EpisodeConfig": "darepro.config",

@@ -1,6 +1,10 @@
-"""The planner contract as a check anyone can run (in the spirit of Gymnasium's ``check_env``).
+"""The public Python API: one episode without the command line, and the planner contract check.
 
-:func:`check_planner` runs a planner through whole episodes on small hand-made maps (a room
+:func:`run_episode` runs one episode as ``darepro episode`` does (the same world, start
+cell and rules: :mod:`darepro.sim.setup`) and returns its result.
+
+:func:`check_planner` is the planner contract as a check anyone can run (in the spirit of
+Gymnasium's ``check_env``). It runs a planner through whole episodes on small hand-made maps (a room
 with a door and a pillar; two rooms joined by a corridor) and, at every planning step,
 checks what the test suite checks on every built-in:
 
@@ -99,17 +103,20 @@ def check_planner(
 
     """
     spec = _spec_of(planner)
-    plan = spec.bind(params)
     base = config if config is not None else EpisodeConfig()
-    base = dataclasses.replace(base, max_steps=max_steps, planner=PlannerConfig())
+    base = dataclasses.replace(
+        base, max_steps=max_steps, planner=PlannerConfig(spec.name, spec.params(params))
+    )
     from darepro.sim.episode import Episode
 
     for map_name, (walls, xy) in contract_maps().items():
         world = build_world(walls, base.grid, base.sensor.max_range_m)
         start = tuple(int(v) for v in world.frame.cell_of(xy))
-        episode = Episode(world, (start[0], start[1]), base)
-        episode.planner_name = spec.name
-        episode._plan = _checked(plan, spec.name, map_name)
+
+        def around(plan: Callable[..., Any], map_name: str = map_name) -> Callable[..., Any]:
+            return _checked(plan, spec.name, map_name)
+
+        episode = Episode(world, (start[0], start[1]), base, planner=spec, around=around)
         for _ in episode.run():
             pass
         res = episode.result
@@ -195,18 +202,28 @@ def run_episode(
     Parameters
     ----------
     map : str or World
-        A map file (read as ``darepro episode --map`` reads it) or a built world.
+        A map file (read as ``darepro episode --map`` reads it, by the configuration's
+        walls rule) or a built world.
     planner : str or callable
         A planner name, a ``module:function`` reference, or a registered planner function;
         replaces the config's planner (keeping its parameters if it is the same one).
     start : int or (x, y)
-        Index into the map's start file, or a point in metres.
+        Index into the map's start locations (by the configuration's starts rule, as
+        ``darepro episode --start``), or a point in metres.
     seed : int
         Episode seed (first lidar ray angle).
     config : EpisodeConfig or str, optional
         A config, a YAML file, or None for the paper's defaults.
     prediction_map : str or World, optional
-        Where the predictions come from (default: the true map).
+        Where the predictions come from (default: the true map): a map file with a map
+        file, a world on the same frame with a world.
+
+    Raises
+    ------
+    ConfigError
+        For a bad configuration or planner, or a start index out of range.
+    StartLocationError
+        For a start that is not a free interior cell of the map.
 
     Examples
     --------
@@ -216,38 +233,25 @@ def run_episode(
     ('no_reachable_frontier', 1046)
 
     """
-    from pathlib import Path
-
     from darepro.config import load_episode_config
-    from darepro.sim.episode import Episode
-    from darepro.sim.planners import resolve_planner_config
-    from darepro.world import load_world
-    from darepro.world.starts import start_cells
+    from darepro.sim.setup import Setup, prepare
 
     cfg = config if isinstance(config, EpisodeConfig) else load_episode_config(config)
     name = planner if isinstance(planner, str) else _spec_of(planner).name
     params = cfg.planner.params if cfg.planner.name == name else None
     cfg = dataclasses.replace(cfg, seed=seed, planner=PlannerConfig(name, params))
-    cfg = resolve_planner_config(cfg)
-    world = map if isinstance(map, World) else load_world(map, cfg)
-    if isinstance(start, int):
-        if isinstance(map, World):
+    if isinstance(map, World):
+        if isinstance(start, int):
             raise TypeError("run_episode: a start index needs a map file; give (x, y) in metres")
-        cells = start_cells(world, Path(map))
-        if not 0 <= start < len(cells):
-            raise ValueError(f"start {start} out of range; expected 0 <= start < {len(cells)}")
-        cell = (int(cells[start][0]), int(cells[start][1]))
+        if isinstance(prediction_map, str):
+            raise TypeError("run_episode: a built world's predictions need a built world")
+        setup = Setup(cfg)
+        cell, _ = setup.start(map, map.walls.name, start)
+        episode = setup.episode(map, cell, prediction_map)
     else:
-        rc = world.frame.cell_of((float(start[0]), float(start[1])))
-        cell = (int(rc[0]), int(rc[1]))
-    pred = None
-    if prediction_map is not None:
-        pred = (
-            prediction_map
-            if isinstance(prediction_map, World)
-            else load_world(prediction_map, cfg, like=world)
-        )
-    episode = Episode(world, cell, cfg, pred)
+        if isinstance(prediction_map, World):
+            raise TypeError("run_episode: a map file's predictions need a map file")
+        episode = prepare(cfg, map, start, prediction_map).episode()
     for _ in episode.run():
         pass
     return episode.result

@@ -24,6 +24,8 @@ import yaml
 from darepro.errors import ConfigError, clip, did_you_mean, short_repr
 
 T = TypeVar("T")
+_SAME: Any = object()
+"""``spec(public=...)`` left out: the public code's value is the default."""
 
 
 def spec(
@@ -35,9 +37,20 @@ def spec(
     le: float | None = None,
     lt: float | None = None,
     choices: tuple[str, ...] | None = None,
+    rule: str = "",
+    public: Any = _SAME,
 ) -> dict[str, Any]:
-    """Metadata of one config field: its documentation, unit and valid range."""
-    return {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
+    """Metadata of one config field: its documentation, unit and valid range.
+
+    ``rule`` names the rule of the simulation protocol the key belongs to
+    (:data:`darepro.sim.rules.RULES`), ``public`` its value under the authors' public
+    code's protocol when that differs from the default (the paper protocol's).
+    """
+    meta = {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
+    meta["rule"] = rule
+    if public is not _SAME:
+        meta["public"] = public
+    return meta
 
 
 @dataclass(frozen=True)
@@ -50,7 +63,12 @@ class GridConfig:
     margin_m: float = field(
         default=1.0,
         metadata=spec(
-            "free border added around the walls' bounding box", unit="m", ge=0.0, le=100.0
+            "free border added around the walls' bounding box",
+            unit="m",
+            ge=0.0,
+            le=100.0,
+            rule="walls",
+            public=10.0,
         ),
     )
     max_cells: int = field(
@@ -71,7 +89,10 @@ class SensorConfig:
     """The 360-degree lidar (paper, Section V-A)."""
 
     n_rays: int = field(
-        default=720, metadata=spec("rays (beams) evenly spaced over 360 degrees", ge=8, le=100_000)
+        default=720,
+        metadata=spec(
+            "rays (beams) evenly spaced over 360 degrees", ge=8, le=100_000, rule="rays", public=360
+        ),
     )
     max_range_m: float = field(
         default=4.5, metadata=spec("maximum range", unit="m", gt=0.0, le=100.0)
@@ -83,6 +104,8 @@ class SensorConfig:
             "protocol) or fixed (numpy.linspace(-pi, pi, n_rays, endpoint=False), the public "
             "code)",
             choices=("seeded", "fixed"),
+            rule="rays",
+            public="fixed",
         ),
     )
 
@@ -153,6 +176,9 @@ class ProtocolConfig:
     Each field is one difference between the paper's protocol, as darepro implements it,
     and the authors' public re-implementation (``protocols/public_code.yaml`` switches them
     all; docs, "Protocols and the ablation"). The defaults reproduce the paper protocol exactly.
+    Every field belongs to one rule (its metadata's ``rule``); the rules are built from these
+    fields, and combinations of rules that cannot work refused, by
+    :func:`darepro.sim.rules.build_rules`, the only reader of this section.
     """
 
     mapping: str = field(
@@ -164,6 +190,8 @@ class ProtocolConfig:
             "4-neighbour stays purely unknown, checked twice, a hit's cell occupied, "
             "occupied wins; darepro.sim.ray_mapping)",
             choices=("certified", "ray_traversal"),
+            rule="mapping",
+            public="ray_traversal",
         ),
     )
     unobservable: str = field(
@@ -173,6 +201,8 @@ class ProtocolConfig:
             "frontier-making; darepro's rule that keeps every episode finite) or never (the "
             "public code)",
             choices=("mark", "never"),
+            rule="unobservable",
+            public="never",
         ),
     )
     walls: str = field(
@@ -183,6 +213,8 @@ class ProtocolConfig:
             "cells it passes through, 4-connected interior, sealed cells unknown to the "
             "predictor; darepro.world.lines)",
             choices=("touch", "line"),
+            rule="walls",
+            public="line",
         ),
     )
     connectivity: int = field(
@@ -192,6 +224,8 @@ class ProtocolConfig:
             unit="neighbours",
             ge=4,
             le=8,
+            rule="search",
+            public=4,
         ),
     )
     motion: str = field(
@@ -201,6 +235,8 @@ class ProtocolConfig:
             "line_of_sight (straight to the last path cell in sight, then along the path, "
             "with continuous waypoints at most waypoint_spacing_cells apart)",
             choices=("cells", "line_of_sight"),
+            rule="motion",
+            public="line_of_sight",
         ),
     )
     waypoint_spacing_cells: float = field(
@@ -210,6 +246,7 @@ class ProtocolConfig:
             unit="cells",
             gt=0.0,
             le=100.0,
+            rule="motion",
         ),
     )
     path_map: str = field(
@@ -218,6 +255,8 @@ class ProtocolConfig:
             "cells the robot's paths may use, for every planner: known (known free cells) "
             "or predicted (known free plus predicted free cells)",
             choices=("known", "predicted"),
+            rule="paths",
+            public="predicted",
         ),
     )
     prediction_extent: str = field(
@@ -226,6 +265,8 @@ class ProtocolConfig:
             "cells the oracle predicts: window (the local window) or all (every unknown "
             "cell; the window still bounds DA's set R and the candidates)",
             choices=("window", "all"),
+            rule="extent",
+            public="all",
         ),
     )
     frontiers: str = field(
@@ -234,6 +275,8 @@ class ProtocolConfig:
             "frontier rule: adjacent8 (free cells 8-adjacent to unknown) or "
             "adjacent4_decimated (4-adjacent, then thinned on a checkerboard)",
             choices=("adjacent8", "adjacent4_decimated"),
+            rule="frontiers",
+            public="adjacent4_decimated",
         ),
     )
     unreachable_frontiers: str = field(
@@ -243,6 +286,8 @@ class ProtocolConfig:
             "unknown at each plan, twice before every 100th plan, as the public code's main "
             "loop plans once more there)",
             choices=("keep", "forget"),
+            rule="frontiers",
+            public="forget",
         ),
     )
     ties: str = field(
@@ -253,6 +298,8 @@ class ProtocolConfig:
             "to the parent of largest (col, row); equal goals by path steps, then (col, "
             "row); needs connectivity 4)",
             choices=("wall_penalty", "public"),
+            rule="search",
+            public="public",
         ),
     )
     candidates: str = field(
@@ -263,6 +310,8 @@ class ProtocolConfig:
             "by path within the window's half-width and the next one; DA's R all free cells "
             "of the window reachable by any path)",
             choices=("window", "nearest"),
+            rule="candidates",
+            public="nearest",
         ),
     )
     frontier_min_distance_cells: float = field(
@@ -272,6 +321,7 @@ class ProtocolConfig:
             unit="cells",
             ge=0.0,
             le=1000.0,
+            rule="frontiers",
         ),
     )
     ig_score: str = field(
@@ -280,6 +330,8 @@ class ProtocolConfig:
             "information-gain utility: log_max1 (lambda ln max(G, 1) - d) or log1p "
             "(lambda ln(1 + G) - d)",
             choices=("log_max1", "log1p"),
+            rule="ig",
+            public="log1p",
         ),
     )
     ig_gain_at: str = field(
@@ -288,6 +340,8 @@ class ProtocolConfig:
             "where information gain is collected: path (every scan along the path, union) "
             "or goal (one scan at the goal cell)",
             choices=("path", "goal"),
+            rule="ig",
+            public="goal",
         ),
     )
     starts: str = field(
@@ -298,21 +352,21 @@ class ProtocolConfig:
             "public (the public code's: numpy's permutation of the interior cells in "
             "column-major order, seeded by starts_seed; start K is its start K + 1)",
             choices=("farthest_point", "uniform", "public"),
+            rule="starts",
+            public="public",
         ),
     )
     starts_seed: int = field(
-        default=0, metadata=spec("seed of uniform start locations", ge=0, le=2**63 - 1)
+        default=0,
+        metadata=spec(
+            "seed of uniform start locations", ge=0, le=2**63 - 1, rule="starts", public=42
+        ),
     )
 
     def __post_init__(self) -> None:
         if self.connectivity not in (4, 8):
             raise ConfigError(
                 f"config.protocol.connectivity: {self.connectivity!r} is not valid; expected 4 or 8"
-            )
-        if self.ties == "public" and self.connectivity != 4:
-            raise ConfigError(
-                "config.protocol.ties: 'public' is the public code's breadth-first search, "
-                f"which takes 4-connected steps; expected connectivity 4, got {self.connectivity}"
             )
 
 
@@ -335,6 +389,41 @@ class EpisodeConfig:
     prediction: PredictionConfig = field(default_factory=PredictionConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     protocol: ProtocolConfig = field(default_factory=ProtocolConfig)
+
+
+def config_field(key: str) -> dataclasses.Field[Any]:
+    """Return the field of :class:`EpisodeConfig` at a dotted key (``"protocol.mapping"``).
+
+    Raises
+    ------
+    ConfigError
+        When no section or field has that name.
+
+    """
+    cls: Any = EpisodeConfig
+    parts = key.split(".")
+    for i, part in enumerate(parts):
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        if part not in fields:
+            raise ConfigError(
+                f"config key {key!r}: no field {part!r}; expected one of {sorted(fields)}"
+            )
+        f = fields[part]
+        if i == len(parts) - 1:
+            return f
+        cls = typing.get_type_hints(cls)[part]
+        if not dataclasses.is_dataclass(cls):
+            raise ConfigError(f"config key {key!r}: {part!r} is not a section")
+    raise ConfigError(f"config key {key!r}: empty")  # pragma: no cover
+
+
+def field_default(f: dataclasses.Field[Any]) -> Any:
+    """Return a field's default value (calling its default factory)."""
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    raise ConfigError(f"config field {f.name!r} has no default")  # pragma: no cover
 
 
 # --------------------------------------------------------------------------------------
@@ -630,3 +719,39 @@ def load_episode_config(path: str | Path | None, **overrides: Any) -> EpisodeCon
             data[key] = value
     where = str(path) if path is not None else "config"
     return from_mapping(EpisodeConfig, data, where)
+
+
+def parse_pairs(items: list[str], option: str) -> dict[str, str]:
+    """Parse ``KEY=VALUE`` strings; a malformed one is a :class:`ConfigError` naming it."""
+    out: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{option}: expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
+    """Return ``config`` with dotted ``KEY=VALUE`` assignments applied and re-validated.
+
+    Values are read as YAML scalars (``2``, ``inf``, ``naive``), never evaluated as code
+    (``darepro episode --set``, the workflow's episode settings).
+    """
+    data = to_mapping(config)
+    for key, raw in parse_pairs(sets, "--set").items():
+        try:
+            value = safe_load_text(raw, f"--set {key}") if raw else ""
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: {raw!r} is not a valid value") from None
+        node = data
+        parts = key.split(".")
+        for part in parts[:-1]:
+            nxt = node.get(part) if isinstance(node, dict) else None
+            if nxt is None and isinstance(node, dict):
+                nxt = node[part] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(f"--set {key}: {part!r} is not a section of the config")
+            node = nxt
+        node[parts[-1]] = value
+    return from_mapping(EpisodeConfig, data, "config (--set)")

@@ -224,14 +224,10 @@ class Verdict:
 
 def check_trace(trace: Trace, config: EpisodeConfig, root: str | Path = ".") -> Verdict:
     """Run ``trace``'s episode under ``config`` (the public-code protocol) and compare it."""
-    from darepro.sim.episode import Episode
-    from darepro.sim.planners import resolve_planner_config
-    from darepro.world import load_world
+    from darepro.sim.setup import Setup
 
-    cfg = resolve_planner_config(
-        EpisodeConfig(**{**_fields(config), "planner": _planner_config(config, trace.planner)})
-    )
-    world = load_world(Path(root) / trace.map, cfg)
+    setup = Setup(dataclasses.replace(config, planner=_planner_config(config, trace.planner)))
+    world = setup.world(Path(root) / trace.map)
     frame = world.frame
     base = Verdict(trace.name, trace.planner, trace.plans, trace.error)
     if not (
@@ -245,7 +241,7 @@ def check_trace(trace: Trace, config: EpisodeConfig, root: str | Path = ".") -> 
             f"(origin {frame.origin_xy}, cells of {frame.cell_size} m); expected a trace "
             "of this map, recorded with the same grid"
         )
-    episode = Episode(world, trace.start, cfg)
+    episode = setup.episode(world, trace.start)
     mine: list[PlanState] = []
     t0, c0 = time.perf_counter(), time.process_time()
     reached_end = cpu_end = math.nan  # seconds to the reference's last state (error or end)
@@ -339,10 +335,6 @@ def _same(a: PlanState, b: PlanState) -> bool:
         and a.states == b.states
         and math.isclose(a.distance_m, b.distance_m, rel_tol=DISTANCE_RTOL, abs_tol=1e-12)
     )
-
-
-def _fields(config: EpisodeConfig) -> dict[str, Any]:
-    return {f: getattr(config, f) for f in config.__dataclass_fields__}
 
 
 def _planner_config(config: EpisodeConfig, name: str) -> Any:

@@ -352,8 +352,7 @@ def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".")
     ``darepro episode`` builds it from the rule's arguments.
     """
     from darepro.analysis.user_experiment import episode_sets
-    from darepro.cli.episode import apply_sets
-    from darepro.config import EpisodeConfig, PlannerConfig
+    from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
     from darepro.sim.planners import resolve_planner_config
     from darepro.world.raster import RasterOptions
 

@@ -169,7 +169,7 @@ def fig_maps(
 
     """
     cfg = config if config is not None else EpisodeConfig()
-    worlds = [load_world(p, cfg) for p in map_paths]
+    worlds = [load_world(p, cfg.grid, cfg.sensor.max_range_m) for p in map_paths]
     starts = [start_cells(w, p) for w, p in zip(worlds, map_paths, strict=True)]
     for path, st in zip(map_paths, starts, strict=True):
         if not 0 <= example < len(st):

@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Check the planner; a violation is an error (exit status 2)."""
-    from darepro.sim.contract import check_planner, contract_maps
+    from darepro.api import check_planner, contract_maps
 
     check_planner(args.planner)
     print(f"planner {args.planner!r}: contract kept on {', '.join(contract_maps())}")

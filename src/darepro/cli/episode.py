@@ -10,26 +10,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import yaml
 from tqdm import tqdm
 
 from darepro.cli.map_options import add_map_options, raster_options, say_notes
-from darepro.config import (
-    EpisodeConfig,
-    from_mapping,
-    load_episode_config,
-    safe_load_text,
-    to_mapping,
-)
-from darepro.errors import ConfigError, StartLocationError
+from darepro.config import EpisodeConfig, apply_sets, load_episode_config, parse_pairs
+from darepro.errors import ConfigError
 from darepro.output_paths import Output, check_outputs
 from darepro.outputs import Staged, claim, commit_together
 from darepro.results import result_document, result_json
-from darepro.sim.episode import EXPLORED_THRESHOLD, Episode, EpisodeResult, StepRecord
-from darepro.sim.planners import get_planner, resolve_planner_config
-from darepro.world import load_world
+from darepro.sim.episode import EXPLORED_THRESHOLD, EpisodeResult, StepRecord
+from darepro.sim.planners import get_planner
+from darepro.sim.setup import Setup
 from darepro.world.mapfile import parse_number
-from darepro.world.starts import start_cells
 from darepro.world.truth import World
 
 if TYPE_CHECKING:  # Rerun and pyarrow are imported only for --record (see run_job)
@@ -48,6 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "episode",
         help="run one exploration episode",
         description="Run one episode of a planner on a map; write OUT/result.json.",
+        epilog=rules_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--map",
@@ -140,6 +134,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def rules_epilog() -> str:
+    """Return the protocol's rules and their keys, for ``--help`` (from the rules' registry)."""
+    from darepro.sim.rules import RULES
+
+    lines = [
+        "the protocol's rules (paper protocol by default; --config protocols/public_code.yaml "
+        "for the authors' public code; docs: Configuration reference):"
+    ]
+    lines += [f"  {r.name:<13} {r.title}: {', '.join(r.keys)}" for r in RULES]
+    return "\n".join(lines)
+
+
 def recording_settings(args: argparse.Namespace) -> RecordingConfig | None:
     """Return the validated recording settings of ``--record*``, or None without ``--record``."""
     extra = {
@@ -209,43 +215,6 @@ def _parse_xy(text: str) -> tuple[float, float]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigError(f"--start-at: expected finite X,Y in metres, got {text!r}")
     return x, y
-
-
-def resolve_start(
-    world: World,
-    map_path: Path,
-    start: int | None,
-    start_at: str | None,
-    config: EpisodeConfig | None = None,
-) -> tuple[tuple[int, int], int | None]:
-    """Return the start cell and its index (None for ``--start-at``), validated."""
-    if start_at is not None:
-        x, y = _parse_xy(start_at)
-        x0, x1, y0, y1 = world.frame.extent_xy
-        if not (x0 <= x < x1 and y0 <= y < y1):
-            raise ConfigError(
-                f"--start-at {x:g},{y:g}: outside the grid of {map_path} (x {x0:g} to {x1:g}, "
-                f"y {y0:g} to {y1:g} m); expected a point inside the walls"
-            )
-        cell = tuple(int(v) for v in world.frame.cell_of((x, y)))
-        return world.check_start((cell[0], cell[1]), what=f"--start-at {x},{y}:"), None
-    k = 0 if start is None else start
-    proto = config.protocol if config is not None else None
-    try:
-        if proto is not None and proto.starts != "farthest_point":
-            cells = start_cells(world, map_path, proto.starts, proto.starts_seed)
-        else:
-            cells = start_cells(world, map_path)
-    except StartLocationError as exc:  # name the start asked for; the file holds them all
-        raise StartLocationError(
-            f"--start {k}: {exc} (the start file must fit its map; a map imported with another "
-            "origin needs its starts checked: see darepro import-map)"
-        ) from None
-    if not 0 <= k < len(cells):
-        raise ConfigError(
-            f"--start: {k} is out of range; expected 0 <= K < {len(cells)} for {map_path}"
-        )
-    return (int(cells[k][0]), int(cells[k][1])), k
 
 
 class Progress:
@@ -319,41 +288,6 @@ def summary(res: EpisodeResult, config: EpisodeConfig) -> str:
     )
 
 
-def parse_pairs(items: list[str], option: str) -> dict[str, str]:
-    """Parse ``KEY=VALUE`` strings; a malformed one is a :class:`ConfigError` naming it."""
-    out: dict[str, str] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"{option}: expected KEY=VALUE, got {item!r}")
-        out[key.strip()] = value.strip()
-    return out
-
-
-def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
-    """Return ``config`` with dotted ``KEY=VALUE`` assignments applied and re-validated.
-
-    Values are read as YAML scalars (``2``, ``inf``, ``naive``), never evaluated as code.
-    """
-    data = to_mapping(config)
-    for key, raw in parse_pairs(sets, "--set").items():
-        try:
-            value = safe_load_text(raw, f"--set {key}") if raw else ""
-        except yaml.YAMLError:
-            raise ConfigError(f"--set {key}: {raw!r} is not a valid value") from None
-        node = data
-        parts = key.split(".")
-        for part in parts[:-1]:
-            nxt = node.get(part) if isinstance(node, dict) else None
-            if nxt is None and isinstance(node, dict):
-                nxt = node[part] = {}
-            if not isinstance(nxt, dict):
-                raise ConfigError(f"--set {key}: {part!r} is not a section of the config")
-            node = nxt
-        node[parts[-1]] = value
-    return from_mapping(EpisodeConfig, data, "config (--set)")
-
-
 @dataclass(frozen=True)
 class EpisodeJob:
     """One episode of a ``darepro episode`` call, with its paths filled in for its start."""
@@ -408,10 +342,13 @@ def output_paths(args: argparse.Namespace) -> list[tuple[int | None, Path, Path 
 
 def plan_jobs(
     args: argparse.Namespace,
-    config: EpisodeConfig,
+    setup: Setup,
     paths: list[tuple[int | None, Path, Path | None]] | None = None,
 ) -> list[EpisodeJob]:
     """Return the episodes that ``args`` asks for, every input read and checked up front.
+
+    Worlds and start cells come from ``setup`` (:mod:`darepro.sim.setup`), as for every
+    other way to run an episode.
 
     ``paths`` are :func:`output_paths` (computed here when None); ``{start}`` in
     ``--map``, ``--prediction-map`` and ``--tag`` values is replaced too. Nothing runs, and
@@ -423,7 +360,7 @@ def plan_jobs(
     def world_of(path: Path, like: World | None = None, like_path: str | None = None) -> World:
         key = (str(path), like_path)
         if key not in worlds:
-            worlds[key] = load_world(path, config, like=like, raster=raster_options(args))
+            worlds[key] = setup.world(path, like=like, raster=raster_options(args))
             say_notes(worlds[key].walls.notes)
         return worlds[key]
 
@@ -431,7 +368,10 @@ def plan_jobs(
     for k, out, record in paths if paths is not None else output_paths(args):
         map_path = Path(for_start(str(args.map), k))
         world = world_of(map_path)
-        cell, index = resolve_start(world, map_path, k, args.start_at, config)
+        if args.start_at is not None:
+            cell, index = setup.start(world, map_path, _parse_xy(args.start_at), "--start-at")
+        else:
+            cell, index = setup.start(world, map_path, 0 if k is None else k, "--start")
         pred_path = pred_world = None
         if args.prediction_map is not None:
             pred_path = Path(for_start(str(args.prediction_map), k))
@@ -505,10 +445,10 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.sets:
         config = apply_sets(config, args.sets)
-    config = resolve_planner_config(config, str(args.config or "config"))
+    setup = Setup(config, str(args.config or "config"))
     claims = claim_outputs(paths)
     try:
-        jobs = plan_jobs(args, config, paths)
+        jobs = plan_jobs(args, setup, paths)
         from darepro.cli.compile_notice import first_compile, say_if_compiling
 
         if args.record is not None:  # the maps and Rerun are loaded: what remains is the run
@@ -519,7 +459,7 @@ def run(args: argparse.Namespace) -> int:
             check_record_room(cells, interior, len(jobs), first_compile())
         compiling = time.perf_counter() if say_if_compiling() else None
         for job, staged in zip(jobs, claims, strict=True):
-            run_job(job, config, record, args.quiet, args.start_at, compiling, staged)
+            run_job(job, setup, record, args.quiet, args.start_at, compiling, staged)
             compiling = None  # the first episode compiled every kernel
     finally:
         release(claims)
@@ -528,7 +468,7 @@ def run(args: argparse.Namespace) -> int:
 
 def run_job(
     job: EpisodeJob,
-    config: EpisodeConfig,
+    setup: Setup,
     record: RecordingConfig | None,
     quiet: bool,
     start_at: str | None = None,
@@ -542,7 +482,8 @@ def run_job(
     """
     if claims is None:
         claims = claim_outputs([(job.index, job.out, job.record)])[0]
-    episode = Episode(job.world, job.start, config, job.prediction_world)
+    config = setup.config
+    episode = setup.episode(job.world, job.start, job.prediction_world)
     progress = Progress(job.world, disable=quiet, compiling=compiling)
     pred = str(job.prediction_map) if job.prediction_map is not None else None
     if job.record is not None:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from darepro.config import EpisodeConfig
 from darepro.output_paths import Output, check_outputs
 from darepro.outputs import Staged, commit_together
 from darepro.world import load_world
@@ -43,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     start_file = Staged(starts_file, "--out (its start locations)")
     try:  # the map and its start locations appear together, or neither
         map_file.write_bytes(format_segments(walls.segments, decimals=3).encode("utf-8"))
-        world = load_world(map_file.path, EpisodeConfig())  # the map as its file reads
+        world = load_world(map_file.path)  # the map as its file reads
         starts = farthest_point_starts(world, N_STARTS, seed=args.seed)
         start_file.write_bytes(starts_text(world, starts).encode("utf-8"))
         commit_together([map_file, start_file])

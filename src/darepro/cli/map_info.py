@@ -118,7 +118,6 @@ def run(args: argparse.Namespace) -> int:
     """Print the figures (and draw the picture)."""
     # imported here, so that `map-info --help` is instant; and neither the simulator
     # (darepro.sim, the planner registry) nor Rerun or matplotlib, unless --picture
-    from darepro.config import EpisodeConfig
     from darepro.world import load_world
     from darepro.world.mapinfo import map_info
     from darepro.world.starts import start_cells
@@ -132,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
                 ".pdf or .svg"
             )
         check_outputs([Output("--picture", Path(args.picture))], [args.map])
-    world = load_world(args.map, EpisodeConfig(), raster=raster_options(args))
+    world = load_world(args.map, raster=raster_options(args))
     starts = start_cells(world, args.map)
     info = map_info(world, starts)
     if args.json:

@@ -8,16 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from darepro.cli.episode import resolve_start
 from darepro.config import load_episode_config
 from darepro.errors import ConfigError
 from darepro.experiments import DA
 from darepro.output_paths import Output, check_outputs
 from darepro.outputs import write_bytes_atomic
-from darepro.sim.episode import Episode
-from darepro.sim.planners import PlanningContext
 from darepro.sim.planners.distance_advantage import advantage_field
-from darepro.world import load_world
+from darepro.sim.setup import prepare
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,14 +43,12 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--step: {args.step} is out of range; expected >= 0")
     check_outputs([Output("--out", args.out)], [args.map] + ([args.config] if args.config else []))
     config = load_episode_config(args.config, seed=args.seed, planner={"name": DA})
-    world = load_world(args.map, config)
-    start, _ = resolve_start(world, args.map, args.start, None)
-    episode = Episode(world, start, config)
+    prepared = prepare(config, args.map, args.start, what="--start")
+    world = prepared.world
+    episode = prepared.episode()
     for rec in episode.run():
         if rec.step >= args.step and rec.decision is not None:
-            ctx = PlanningContext(
-                rec.cell, rec.robot_map, world.frame, config, episode.services, rec.step
-            )
+            ctx = episode.planning_context(rec.cell, rec.robot_map, rec.step)
             view, field = advantage_field(ctx)
             buf = io.BytesIO()
             np.savez_compressed(

@@ -70,7 +70,7 @@ class BfsResult:
 
     def __init__(
         self,
-        owner: BreadthFirst,
+        owner: BreadthFirst | _Kept,
         source: int,
         targets_found: NDArray[np.int64],
         steps_found: NDArray[np.int64],
@@ -148,6 +148,32 @@ class BfsResult:
         o = self._owner
         return _path_kernel(o._mark, o._dist, o._stamp, self.source, int(idx), self.width)
 
+    def detached(self) -> BfsResult:
+        """Return a copy that owns its arrays and so stays valid after later searches."""
+        self._check()
+        o = self._owner
+        kept = _Kept(o.shape, o._mark.copy(), o._dist.copy(), o._stamp)
+        return BfsResult(
+            kept,
+            self.source,
+            self.targets_found,
+            self.steps_found,
+            self.n_targets,
+            self.peak_queue,
+        )
+
+
+class _Kept:
+    """The arrays of one search, copied: the owner of a detached :class:`BfsResult`."""
+
+    def __init__(
+        self, shape: tuple[int, int], mark: NDArray[np.int32], dist: NDArray[np.int32], stamp: int
+    ) -> None:
+        self.shape = shape
+        self._mark = mark
+        self._dist = dist
+        self._stamp = stamp
+
 
 class BreadthFirst:
     """Breadth-first searches on one grid size, reusing work arrays (module docstring)."""
@@ -164,9 +190,8 @@ class BreadthFirst:
         self._targets = np.zeros(n, dtype=np.bool_)
         self._role = np.zeros(n, dtype=np.uint8)  # per search: 1 stop there, 2 report it
         self._n_targets = 0
-        self._peak = np.zeros(1, dtype=np.int64)
         self.last_peak = 0
-        """The largest number of cells the queue held in the last :meth:`distance_sum`."""
+        """The largest number of cells the queue held in the last :meth:`advantage_sums`."""
         self._stamp = 0
 
     def set_passable(self, passable: NDArray[np.bool_]) -> None:
@@ -236,42 +261,19 @@ class BreadthFirst:
         )
 
     def set_targets(self, targets: NDArray[np.bool_]) -> int:
-        """Use ``targets`` (shape (H, W), bool) for :meth:`distance_sum`; return their number."""
+        """Use ``targets`` (shape (H, W), bool) for :meth:`advantage_sums`; return their number."""
         h, w = self.shape
         self._targets.reshape(h + 2, w + 2)[1:-1, 1:-1] = targets
         self._n_targets = int(np.count_nonzero(targets))
         return self._n_targets
 
-    def distance_sum(self, source: tuple[int, int]) -> int:
-        """Sum over the targets (:meth:`set_targets`) of (steps from ``source`` + 1).
-
-        The search stops once it has taken every target off its queue; -1 when it runs out
-        of cells first (a target is unreachable). The public code's count starts at one
-        at the source, hence the ``+ 1`` per target.
-        """
-        w = self.shape[1]
-        src = (source[0] + 1) * (w + 2) + source[1] + 1
-        stamp = self._next_stamp()
-        total = int(
-            _sum_kernel(
-                self._passable,
-                self._targets,
-                self._n_targets,
-                w + 2,
-                src,
-                stamp,
-                self._mark,
-                self._queue,
-                self._peak,
-            )
-        )
-        self.last_peak = int(self._peak[0])
-        return total
-
     def advantage_sums(
         self, sources: NDArray[np.int64], d_robot: NDArray[np.float64], slack: float = 1e-9
     ) -> NDArray[np.int64]:
-        """:meth:`distance_sum` of every source that can still have the best advantage.
+        """Sum over the targets of (steps + 1), for every source that can still win.
+
+        The public code's count starts at one at the source, hence the ``+ 1`` per target;
+        each search stops once it has taken every target off its queue.
 
         Distance advantage's score of a source ``t`` is ``S_t / n - D_t``, ``S_t`` its sum
         over the ``n`` targets (:meth:`set_targets`) and ``D_t`` = ``d_robot``, its
@@ -450,55 +452,6 @@ def _bfs_kernel(
     for i in range(also.shape[0]):
         role[(also[i] // w + 1) * wp + also[i] % w + 1] = 0
     return n_found
-
-
-@numba.njit(cache=True)
-def _sum_kernel(
-    passable: NDArray[np.bool_],
-    targets: NDArray[np.bool_],
-    n_targets: int,
-    wp: int,
-    src: int,
-    stamp: int,
-    mark: NDArray[np.int32],
-    queue: NDArray[np.int32],
-    peak_out: NDArray[np.int64],
-) -> int:  # pragma: no cover - compiled
-    """Sum of (steps + 1) over the targets; -1 if some target is not reached.
-
-    ``peak_out[0]`` receives the largest number of cells the queue held at once.
-    """
-    offsets = (-1, 1, -wp, wp)
-    mark[src] = stamp
-    queue[0] = src
-    head, tail = 0, 1
-    level_end = 1
-    level = 0
-    left = n_targets
-    total = 0
-    peak_out[0] = 1
-    if left == 0:
-        return 0
-    while head < tail:
-        if head == level_end:
-            level += 1
-            level_end = tail
-        u = queue[head]
-        head += 1
-        if targets[u]:
-            total += level + 1
-            left -= 1
-            if left == 0:
-                return total
-        for k in range(4):
-            v = u + offsets[k]
-            if passable[v] and mark[v] != stamp:
-                mark[v] = stamp
-                queue[tail] = v
-                tail += 1
-                if tail - head > peak_out[0]:
-                    peak_out[0] = tail - head
-    return -1
 
 
 @numba.njit(cache=True)

@@ -17,6 +17,8 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from darepro.sim.predictions import Window
+
 
 class WindowGraph:
     """The passable cells of one window, padded for fast repeated searches.
@@ -28,6 +30,20 @@ class WindowGraph:
     connectivity : int
         8 (steps 1 and sqrt 2, the paper protocol) or 4 (unit steps only).
 
+    Attributes
+    ----------
+    passable : ndarray of shape ((h + 2) * (w + 2),), bool
+        The cells, padded by one blocked cell all round, flat (row-major, width
+        :attr:`width`).
+    blank : ndarray of the same shape, float64
+        A search's starting distances: ``inf`` where a path may go, ``-inf`` elsewhere
+        (walls and the padding), so that no relaxation ever improves a cell it may not
+        enter (:func:`dial`).
+    buckets : ndarray of shape (3, (h + 2) * (w + 2)), int64
+        Work array of :func:`dial`.
+    ortho, diag : ndarray of shape (4,) or (0,), int64
+        Flat offsets of the orthogonal and diagonal steps (no diagonal at connectivity 4).
+
     """
 
     def __init__(self, passable: NDArray[np.bool_], connectivity: int = 8) -> None:
@@ -36,17 +52,15 @@ class WindowGraph:
         pw = w + 2
         pad = np.zeros((h + 2, pw), dtype=np.bool_)
         pad[1:-1, 1:-1] = passable
-        self._passable = pad.ravel()
-        # a search's starting distances: inf where a path may go, -inf elsewhere (walls and
-        # the padding), so that no relaxation ever improves a cell it may not enter
-        self._blank = np.where(self._passable, np.inf, -np.inf)
-        self._width = pw
+        self.passable = pad.ravel()
+        self.blank = np.where(self.passable, np.inf, -np.inf)
+        self.width = pw
         n = pad.size
-        self._buckets = np.empty((3, n), dtype=np.int64)  # written before read
-        self._ortho = np.array([-pw, -1, 1, pw], dtype=np.int64)
-        self._diag = np.array([-pw - 1, -pw + 1, pw - 1, pw + 1], dtype=np.int64)
+        self.buckets = np.empty((3, n), dtype=np.int64)  # written before read
+        self.ortho = np.array([-pw, -1, 1, pw], dtype=np.int64)
+        self.diag = np.array([-pw - 1, -pw + 1, pw - 1, pw + 1], dtype=np.int64)
         if connectivity == 4:
-            self._diag = np.zeros(0, dtype=np.int64)
+            self.diag = np.zeros(0, dtype=np.int64)
 
     def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
         """Return shortest 8-connected path lengths (cells) from ``source``.
@@ -67,13 +81,49 @@ class WindowGraph:
 
         """
         h, w = self.shape
-        dist = self._blank.copy()
-        src = (source[0] + 1) * self._width + source[1] + 1
-        total, count = _dial_kernel(
-            src, dist, self._buckets, self._ortho, self._diag, self._passable, -1
-        )
+        dist = self.blank.copy()
+        src = (source[0] + 1) * self.width + source[1] + 1
+        total, count = dial(src, dist, self.buckets, self.ortho, self.diag, self.passable, -1)
         np.abs(dist, out=dist)  # the walls' -inf back to inf (every length is >= 0)
         return dist.reshape(h + 2, w + 2)[1:-1, 1:-1], float(total), int(count)
+
+
+class RestrictedGraph(WindowGraph):
+    """Distances over a whole grid's passable cells, averaged over one window's cells only.
+
+    Distance advantage under ``prediction_extent = "all"``: paths may leave the window, R
+    stays inside it. :meth:`distances` returns the full-grid field with ``inf`` outside the
+    window, and the sum and count over the reachable window cells, so ``total / count`` is
+    the mean over R.
+
+    Parameters
+    ----------
+    passable : ndarray of shape (H, W), bool
+    window : Window
+        The cells averaged over.
+    connectivity : int
+
+    Attributes
+    ----------
+    watched : ndarray of shape ((H + 2) * (W + 2),), bool
+        The window, padded like the graph (the cells :func:`dial` may stop at).
+
+    """
+
+    def __init__(self, passable: NDArray[np.bool_], window: Window, connectivity: int) -> None:
+        super().__init__(passable, connectivity)
+        self._inside = np.zeros(passable.shape, dtype=np.bool_)
+        self._inside[window.slices()] = True
+        watched = np.zeros((passable.shape[0] + 2, self.width), dtype=np.bool_)
+        watched[1:-1, 1:-1] = self._inside
+        self.watched = watched.ravel()
+
+    def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
+        """Return the distances from ``source`` (``inf`` outside the window), sum and count."""
+        dist, _, _ = super().distances(source)
+        keep = self._inside & np.isfinite(dist)
+        out = np.where(keep, dist, np.inf)
+        return out, float(out[keep].sum()), int(keep.sum())
 
 
 def distance_field(
@@ -95,7 +145,7 @@ def distance_field(
 
 
 @numba.njit(cache=True)
-def _dial_kernel(
+def dial(
     src: int,
     dist: NDArray[np.float64],
     buckets: NDArray[np.int64],
@@ -104,11 +154,14 @@ def _dial_kernel(
     watched: NDArray[np.bool_],
     stop_after: int,
 ) -> tuple[float, int]:  # pragma: no cover - compiled
-    """Dial's algorithm; a popped cell whose distance fell into an earlier bucket is stale.
+    """Dial's algorithm from padded flat cell ``src``; return the settled cells' sum and count.
 
-    ``dist`` must come in as the graph's blank (``WindowGraph._blank``): ``inf`` on the
-    passable cells, ``-inf`` on the others, which no path length is below, so a relaxation
-    needs no separate passability test (about 1.05x on captured searches); they leave ``-inf``.
+    The compiled search of :class:`WindowGraph` (its arrays are the arguments), public for
+    compiled callers that search one graph many times (distance advantage's branch and
+    bound). A popped cell whose distance fell into an earlier bucket is stale. ``dist``
+    must come in as the graph's :attr:`~WindowGraph.blank`: ``inf`` on the passable cells,
+    ``-inf`` on the others, which no path length is below, so a relaxation needs no
+    separate passability test; they leave ``-inf``.
     The search stops once ``stop_after`` cells of ``watched`` have settled; with
     ``stop_after < 0`` it runs to the end. Edge lengths (1 and sqrt 2) are at
     least the bucket width, so a cell is final when it is popped from its bucket: every
@@ -144,7 +197,7 @@ def _dial_kernel(
                 if watched_settled == stop_after:
                     return total, count
             # the eight relaxations written out: each gets its own branches, which the
-            # processor predicts per direction (1.12x against one loop over the offsets)
+            # processor predicts per direction
             nd = du + 1.0
             v = u + o0
             old = dist[v]

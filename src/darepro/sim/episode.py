@@ -21,9 +21,9 @@ result writer) read them, and nothing here knows about them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -32,23 +32,16 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.config import EpisodeConfig
+from darepro.config import EpisodeConfig, PlannerConfig
 from darepro.grid import FREE, UNKNOWN
 from darepro.sim.breadth_first import BreadthFirst
-from darepro.sim.lidar import Scan, first_ray_angle, scan
-from darepro.sim.motion import cell_at, nearest_free_in_sight, refine
-from darepro.sim.motion import waypoints as _waypoints
+from darepro.sim.lidar import Scan
 from darepro.sim.paths import PathSearch
-from darepro.sim.planners import (
-    Decision,
-    PlanningContext,
-    check_decision,
-    get_planner,
-    resolve_planner_config,
-)
-from darepro.sim.ray_mapping import RayMapper
-from darepro.sim.rays import RaySensor, ray_directions, seeded_directions
+from darepro.sim.planners import PlannerSpec, get_planner, resolve_planner_config
+from darepro.sim.planners.base import Decision, PlanningContext, check_decision
+from darepro.sim.predictions import Predictor, window_half_cells
 from darepro.sim.robot_map import MapUpdate, RobotMap
+from darepro.sim.rules.build import Rules, build_rules
 from darepro.sim.services import EpisodeServices
 from darepro.world.truth import World
 
@@ -58,6 +51,8 @@ EXPLORED_THRESHOLD = 0.99
 of the whole interior, did not explore the map (a gap the grid closes, a sealed pocket): the
 CLI warns and the tables flag it."""
 PHASES = ("sensing", "mapping", "planning")
+PlanFunction = Callable[[PlanningContext], "Decision | None"]
+"""A planner with its parameters bound: ``plan(ctx) -> Decision | None``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,6 +170,15 @@ class Episode:
     prediction_world : World, optional
         Environment the map predictions come from; the true one by default. Must share the
         true world's frame.
+    rules : Rules, optional
+        The protocol's rules (:func:`~darepro.sim.rules.build_rules` of ``config`` by
+        default; :class:`darepro.sim.setup.Setup` builds them once for its worlds).
+    planner : PlannerSpec, optional
+        The planner to run, with ``config.planner.params`` (default: the registered planner
+        ``config.planner.name``; the contract checks run unregistered functions).
+    around : callable, optional
+        Wraps the planner once bound: ``around(plan)`` is called at every plan instead
+        (the contract checks, :func:`darepro.api.check_planner`).
 
     Notes
     -----
@@ -188,78 +192,93 @@ class Episode:
         start: tuple[int, int],
         config: EpisodeConfig,
         prediction_world: World | None = None,
+        rules: Rules | None = None,
+        planner: PlannerSpec | None = None,
+        around: Callable[[PlanFunction], PlanFunction] | None = None,
     ) -> None:
         self.world = world
         self.start = world.check_start(start)
-        self.config = config = resolve_planner_config(config)
-        spec = get_planner(config.planner.name)
-        self.planner_name = spec.name
-        self._plan = spec.bind(config.planner.params)
-        self._searches_window = spec.searches_window
+        if planner is None:
+            config = resolve_planner_config(config)
+            planner = get_planner(config.planner.name)
+        else:
+            params = planner.params(config.planner.params)
+            config = dataclasses.replace(config, planner=PlannerConfig(planner.name, params))
+        self.config = config
+        self.rules = rules = rules if rules is not None else build_rules(config)
+        self.planner_name = planner.name
+        plan = planner.bind(config.planner.params, rules.planning.candidates)
+        self._plan = around(plan) if around is not None else plan
+        self._searches_window = planner.searches_window
         pw = prediction_world if prediction_world is not None else world
         if pw.frame != world.frame:
             raise ValueError("the prediction environment must share the true environment's frame")
-        self.theta0 = first_ray_angle(config.seed)
-        proto = config.protocol
+        self.theta0 = rules.rays.first_angle(config.seed)
+        frame = world.frame
         rays = None
-        if proto.mapping == "ray_traversal" or proto.motion == "line_of_sight":
-            n, s = config.sensor.n_rays, world.frame.cell_size
-            fixed = config.sensor.angles == "fixed"
-            rays = RaySensor(
-                world.cell_walls(config.sensor.max_range_m / s),
-                ray_directions(n) if fixed else seeded_directions(n, self.theta0),
-                config.sensor.max_range_m / s,
-                -math.pi if fixed else self.theta0,
-            )
-        if config.sensor.angles == "fixed":
-            self.theta0 = -math.pi
+        if rules.needs_ray_sensor:
+            rays = rules.rays.sensor(world, config.sensor.max_range_m, self.theta0)
+        cell = frame.cell_size
         self.services = EpisodeServices(
             world=world,
             prediction_world=pw,
-            config=config,
+            predictor=Predictor(
+                pw.not_predicted_free,
+                window_half_cells(config.prediction.window_m, cell),
+                config.prediction.c_p_cells,
+            ),
+            search_margin=int(math.ceil(config.path.local_margin_m / cell)),
+            sensor=config.sensor,
             theta0=self.theta0,
-            search=PathSearch(world.frame.shape),
-            breadth_first=BreadthFirst(world.frame.shape),
-            breadth_work=BreadthFirst(world.frame.shape),
+            search=PathSearch(frame.shape),
+            breadth_first=BreadthFirst(frame.shape),
+            breadth_work=BreadthFirst(frame.shape),
             rays=rays,
         )
         self.result: EpisodeResult | None = None
         self.events: list[dict[str, Any]] = []
         """Where the episode went on although the authors' public code raises, as it runs."""
 
+    def planning_context(
+        self, robot: tuple[int, int], robot_map: RobotMap, step: int
+    ) -> PlanningContext:
+        """Return what the planner sees when it plans from cell ``robot`` at ``step``."""
+        return PlanningContext(
+            robot,
+            robot_map,
+            self.world.frame,
+            self.rules.planning,
+            self.services,
+            step,
+            self._searches_window,
+        )
+
     def run(self) -> Iterator[StepRecord]:
         """Run the episode, yielding a :class:`StepRecord` after every scan.
 
         When the iterator is exhausted, :attr:`result` holds the :class:`EpisodeResult`.
         """
-        world, cfg = self.world, self.config
+        world, cfg, rules = self.world, self.config, self.rules
         frame = world.frame
-        cell_m = frame.cell_size
         interior = world.interior
-        proto = cfg.protocol
+        frontiers = rules.planning.frontiers
         robot_map = RobotMap(
             frame.shape,
             cfg.path.clearance_cap_cells,
-            proto.frontiers,
-            mark_unobservable=proto.unobservable == "mark",
+            frontiers.shape,
+            mark_unobservable=rules.unobservable.marks,
         )
-        rays = proto.mapping == "ray_traversal"
-        line_of_sight = proto.motion == "line_of_sight"
-        check_moves = rays or line_of_sight
-        forget = proto.unreachable_frontiers == "forget"
         sensor = self.services.rays
-        mapper = None
-        if rays and sensor is not None:
-            mapper = RayMapper(sensor, frame, cfg.sensor.max_range_m)
+        mapper = rules.mapping.mapper(world, cfg.sensor, self.theta0, sensor, rules.motion)
+        drive = rules.motion.driver(frame, sensor)
+        checks_moves = sensor is not None
         blocked_moves = 0
         events = self.events
         timings = dict.fromkeys(PHASES, 0.0)
         t_begin = time.perf_counter()
 
         cell = self.start
-        if not rays:
-            robot_map.mark_free(cell)  # (ray traversal observes the start cell like any other)
-        known_interior = 1 if interior[cell] and not rays else 0
+        known_interior = mapper.start(robot_map, cell, interior)
         distance = 0.0
         steps = plans = fallbacks = 0
         traj = [cell]
@@ -271,18 +290,10 @@ class Episode:
             """Scan from ``pos`` (cell units) in cell ``at``; integrate it into the map."""
             nonlocal known_interior
             t0 = time.perf_counter()
-            if rays:
-                assert mapper is not None
-                sc, ray_upd = mapper.observe(robot_map.grid, pos[0], pos[1])
-                t1 = time.perf_counter()
-                upd = robot_map.observe_rays(ray_upd, at)
-                known_interior += upd.n_known_in(interior)
-            else:
-                xy = frame.center_of(at) if not line_of_sight else frame.from_cell_units(pos)
-                sc = scan(world.index, xy, self.theta0, cfg.sensor)
-                t1 = time.perf_counter()
-                upd, n_inside = robot_map.observe_scan(sc, frame, at, interior)
-                known_interior += n_inside
+            sc = mapper.scan(robot_map.grid, at, pos)
+            t1 = time.perf_counter()
+            upd, n_inside = mapper.integrate(robot_map, at, interior)
+            known_interior += n_inside
             t2 = time.perf_counter()
             timings["sensing"] += t1 - t0
             timings["mapping"] += t2 - t1
@@ -296,17 +307,13 @@ class Episode:
             """Plan from cell ``at``: None when no reachable frontier is left."""
             t0 = time.perf_counter()
             decision: Decision | None = None
-            window = self._searches_window
-            ctx = PlanningContext(at, robot_map, frame, cfg, self.services, steps, window)
+            ctx = self.planning_context(at, robot_map, steps)
             alive = True
-            if forget:
-                if plans % FORGET_TWICE_EVERY == 0:
-                    # the public code's main loop plans once more before every 100th plan
-                    # (for its progress report); of that plan only its forgetting remains
-                    alive = _forget_unreachable(ctx, robot_map)
+            for again in range(frontiers.forget_passes(plans)):
+                if again:  # of the public code's extra plan only its forgetting remains
                     _record(ctx.events, steps, plans)
-                    ctx = PlanningContext(at, robot_map, frame, cfg, self.services, steps, window)
-                alive = alive and _forget_unreachable(ctx, robot_map)
+                    ctx = self.planning_context(at, robot_map, steps)
+                alive = alive and frontiers.forget_unreachable(ctx, robot_map)
             if alive:
                 decision = self._plan(ctx)
                 if decision is not None and not _plainly_valid(decision, ctx):
@@ -318,25 +325,18 @@ class Episode:
             timings["planning"] += dt
             return decision, dt
 
-        if line_of_sight:
-            pos: tuple[float, float] = (float(cell[1]), float(cell[0]))
-        sc, upd = sense(cell, (float(cell[1]), float(cell[0])))
+        pos: tuple[float, float] = (float(cell[1]), float(cell[0]))
+        sc, upd = sense(cell, pos)
         termination: str | None = None
         need_plan = True
         goal = cell
-        path: list[tuple[int, int]] = []
-        waypoints: deque[tuple[float, float]] = deque()
         while True:
             decision: Decision | None = None
             plan_s = 0.0
             if need_plan:
-                if line_of_sight:
-                    assert sensor is not None
-                    source = nearest_free_in_sight(robot_map.grid, sensor.walls, pos)
-                    if source is None:
-                        _record([NO_FREE_CELL_IN_SIGHT], steps, plans)
-                        source = cell
-                else:
+                source = drive.source(robot_map.grid, pos, cell)
+                if source is None:
+                    _record([NO_FREE_CELL_IN_SIGHT], steps, plans)
                     source = cell
                 decision, plan_s = plan(source)
                 if decision is None:
@@ -345,13 +345,7 @@ class Episode:
                     plans += 1
                     fallbacks += int(decision.fallback)
                     goal = decision.goal
-                    if line_of_sight:
-                        assert sensor is not None
-                        route = refine(sensor.walls, pos, np.asarray(decision.path))
-                        waypoints = deque(_waypoints(route, proto.waypoint_spacing_cells)[1:])
-                    else:
-                        steps_back = np.asarray(decision.path, dtype=np.int64)[:0:-1].tolist()
-                        path = [(r, c) for r, c in steps_back]  # reversed
+                    drive.follow(pos, decision.path)
             if termination is None and steps >= cfg.max_steps:
                 termination = "budget_exhausted"
             cov_curve.append(known_interior * frame.cell_area)
@@ -372,42 +366,20 @@ class Episode:
             )
             if termination is not None:
                 break
-            if line_of_sight:
-                assert sensor is not None
-                wp = waypoints.popleft()
-                if not sensor.in_sight(pos, wp):
-                    blocked_moves += 1
-                    events.append(_blocked(steps, plans, distance))
-                distance += float(np.hypot(wp[0] - pos[0], wp[1] - pos[1])) * cell_m
-                pos = wp
-                cell = cell_at(pos)
-                steps += 1
-                traj.append(cell)
-                dist_curve.append(distance)
-                sc, upd = sense(cell, pos)
-                need_plan = not waypoints or upd.n_changed > 0 or upd.new_unobservable > 0
-                continue
-            nxt = path.pop()
-            diag = nxt[0] != cell[0] and nxt[1] != cell[1]
-            if check_moves:
-                assert sensor is not None
-                if not sensor.in_sight((cell[1], cell[0]), (nxt[1], nxt[0])):
-                    blocked_moves += 1
-                    events.append(_blocked(steps, plans, distance))
-            distance += cell_m * (math.sqrt(2.0) if diag else 1.0)
-            cell = nxt
+            pos, cell, leg_m, blocked = drive.advance(pos, cell)
+            if blocked:
+                blocked_moves += 1
+                events.append(_blocked(steps, plans, distance))
+            distance += leg_m
             steps += 1
             traj.append(cell)
             dist_curve.append(distance)
-            sc, upd = sense(cell, (float(cell[1]), float(cell[0])))
-            if rays:
-                need_plan = cell == goal or upd.n_changed > 0 or not robot_map.frontier[goal]
-                continue
-            need_plan = cell == goal or upd.n_new_known > 0 or not robot_map.frontier[goal]
+            sc, upd = sense(cell, pos)
+            need_plan = drive.replan(cell, goal, upd, robot_map.frontier)
 
         timings["total"] = time.perf_counter() - t_begin
         extra: dict[str, Any] = {}
-        if check_moves:
+        if checks_moves:
             extra["blocked_moves"] = blocked_moves
         if events:
             extra["events"] = events
@@ -446,22 +418,6 @@ def _blocked(step: int, plans: int, distance_m: float) -> dict[str, Any]:
     return {"event": MOVE_THROUGH_WALL, "step": step, "plan": plans - 1, "distance_m": distance_m}
 
 
-FORGET_TWICE_EVERY = 100
-"""Under ``unreachable_frontiers = "forget"``, every 100th plan (the first included) forgets
-twice: the public code's main loop plans once more before it, for its progress report."""
-
-
-def _forget_unreachable(ctx: PlanningContext, robot_map: RobotMap) -> bool:
-    """Forget the frontier cells the robot's search cannot reach; False if none is reachable."""
-    res = ctx.breadth_first()
-    if res.all_found:
-        return res.n_targets > 0
-    frontier = ctx.frontier
-    lost = frontier & ~res.reached(frontier)
-    robot_map.forget(np.argwhere(lost))
-    return len(res.targets_found) > 0
-
-
 def _plainly_valid(decision: Decision, ctx: PlanningContext) -> bool:
     """Whether a decision passes :func:`check_decision` on its strictest branch, compiled.
 
@@ -484,7 +440,7 @@ def _plainly_valid(decision: Decision, ctx: PlanningContext) -> bool:
             int(ctx.robot[1]),
             int(decision.goal[0]),
             int(decision.goal[1]),
-            ctx.config.protocol.connectivity == 4,
+            ctx.rules.search.connectivity == 4,
         )
     )
 

@@ -182,29 +182,6 @@ def update_frontiers(
     return int(_update_adjacent4_decimated(frontier, raw, grid, unobservable, r0, r1, c0, c1))
 
 
-def update_frontiers_plain(
-    frontier: NDArray[np.bool_],
-    grid: NDArray[np.uint8],
-    unobservable: NDArray[np.bool_],
-    box: tuple[int, int, int, int],
-    rule: str = "adjacent8",
-) -> int:
-    """Do :func:`update_frontiers` in NumPy, through :func:`frontier_mask` of the whole grid.
-
-    The reference of the tests for both rules.
-    """
-    h, w = grid.shape
-    r0, r1, c0, c1 = box
-    # a change reaches one cell further (adjacency), and decimation one more
-    m = 1 if rule == "adjacent8" else 2
-    a0, a1, b0, b1 = max(0, r0 - m), min(h, r1 + m), max(0, c0 - m), min(w, c1 + m)
-    new = frontier_mask(grid, unobservable, rule)[a0:a1, b0:b1]
-    old = frontier[a0:a1, b0:b1]
-    delta = int(np.count_nonzero(new)) - int(np.count_nonzero(old))
-    frontier[a0:a1, b0:b1] = new
-    return delta
-
-
 def without_cell(
     frontier: NDArray[np.bool_], raw: NDArray[np.bool_] | None, cell: tuple[int, int]
 ) -> NDArray[np.bool_]:

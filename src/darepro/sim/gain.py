@@ -914,16 +914,6 @@ def pack_rows(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
     return out
 
 
-def pack_rows_plain(mask: NDArray[np.bool_]) -> NDArray[np.uint64]:
-    """:func:`pack_rows` in NumPy (``np.packbits``), the reference of a test."""
-    rows, cols = mask.shape
-    words = (cols + 63) // 64
-    padded = np.zeros((rows, words * 64), dtype=np.bool_)
-    padded[:, :cols] = mask
-    packed = np.packbits(padded, axis=1, bitorder="little")
-    return packed.view("<u8").astype(np.uint64).reshape(rows, words)
-
-
 @numba.njit(cache=True)
 def _pack_rows_kernel(mask: NDArray[np.bool_], out: NDArray[np.uint64]) -> None:  # pragma: no cover
     rows, cols = mask.shape

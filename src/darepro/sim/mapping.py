@@ -244,28 +244,6 @@ def integrate(
     return free[:n_free].copy(), occ[:n_occ].copy()
 
 
-def integrate_plain(
-    grid: NDArray[np.uint8], fp: Footprint
-) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """:func:`integrate` with NumPy masks (the reference of its compiled loop, for tests)."""
-    h, w = grid.shape
-    p = fp.patch
-    r0, c0 = max(fp.row0, 0), max(fp.col0, 0)
-    r1, c1 = min(fp.row0 + p.shape[0], h), min(fp.col0 + p.shape[1], w)
-    if r0 >= r1 or c0 >= c1:
-        empty = np.zeros((0, 2), dtype=np.int64)
-        return empty, empty.copy()
-    sub = grid[r0:r1, c0:c1]
-    ps = p[r0 - fp.row0 : r1 - fp.row0, c0 - fp.col0 : c1 - fp.col0]
-    unknown = sub == UNKNOWN
-    new_free = unknown & (ps == FREE)
-    new_occ = unknown & (ps == OCCUPIED)
-    sub[new_free] = FREE
-    sub[new_occ] = OCCUPIED
-    offset = np.array([r0, c0], dtype=np.int64)
-    return np.argwhere(new_free) + offset, np.argwhere(new_occ) + offset
-
-
 @numba.njit(cache=True)
 def _integrate_kernel(
     grid: NDArray[np.uint8],

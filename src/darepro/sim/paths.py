@@ -21,6 +21,7 @@ In a corridor wide enough, rule 2 keeps the path on the centre line.
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numba
 import numpy as np
@@ -164,6 +165,40 @@ def _penalty_kernel(
                 penalty[r, c] = np.int64(
                     np.rint(PENALTY_SCALE * (float(cap) - math.sqrt(float(best))))
                 )
+
+
+class SearchTree(Protocol):
+    """What a search from the robot returns, under either tie rule.
+
+    :class:`SearchResult` (Dijkstra, the paper's ties) and
+    :class:`~darepro.sim.breadth_first.BfsResult` (breadth-first, the public code's) both
+    are one: the cells reached, their path lengths, and the tree of their paths. Both share
+    their search's work arrays until :meth:`detached`.
+    """
+
+    source: int
+    targets_found: NDArray[np.int64]
+
+    def length(self, idx: NDArray[np.int64] | int) -> NDArray[np.float64]:
+        """Path lengths (cells) to flat cells ``idx``."""
+
+    def path_to(self, idx: int) -> NDArray[np.int64]:
+        """Cells ``(row, col)`` from the source to flat cell ``idx``, shape (K, 2)."""
+
+    @property
+    def pred(self) -> NDArray[np.int64]:
+        """Predecessor of each reached flat cell on its path."""
+
+    @property
+    def n_orth(self) -> NDArray[np.int32]:
+        """Orthogonal steps of each reached cell's path (index by flat cell)."""
+
+    @property
+    def n_diag(self) -> NDArray[np.int32]:
+        """Diagonal steps of each reached cell's path (index by flat cell)."""
+
+    def detached(self) -> SearchTree:
+        """Return a copy that stays valid after later searches."""
 
 
 class StaleSearchError(DareproError):
@@ -527,7 +562,7 @@ def _dijkstra_kernel(
     """Return the number of settled cells, or -1 if the queue's arrays filled up.
 
     Cells settle in exactly increasing label order ``(dist, pen, index)``, the order
-    :func:`darepro.reference.dijkstra_reference` defines (see :class:`PathSearch` for the
+    the plain reference of the tests defines (``tests/oracles.py``) (see :class:`PathSearch` for the
     queue). Bucket ``k`` holds distances in ``[k, k + 1) / per_cell``; ``ring[k % R]``
     heads a linked list of the cells pushed into it (``pool_cell``, ``pool_next``). A cell
     is listed once per bucket: an improvement that keeps it in its bucket does not list it

@@ -17,17 +17,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from darepro.grid import FREE, OCCUPIED, UNKNOWN
-
-if TYPE_CHECKING:
-    from darepro.sim.planners.base import PlanningContext
 
 
 @dataclass(frozen=True)
@@ -126,25 +121,6 @@ def predict(
     return out, mask
 
 
-def predict_plain(
-    grid: NDArray[np.uint8],
-    prediction_occupied: NDArray[np.bool_],
-    window: Window,
-    c_p: float,
-) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
-    """:func:`predict` with NumPy masks (the reference of its compiled loop, for tests)."""
-    sl = window.slices()
-    out = grid[sl].copy()
-    unknown = out == UNKNOWN
-    if c_p <= 0.0 or not unknown.any():
-        return out, np.zeros(out.shape, dtype=np.bool_)
-    mask = unknown if math.isinf(c_p) else _within_range_of_known(grid, window, c_p) & unknown
-    occ = prediction_occupied[sl]
-    out[mask & occ] = OCCUPIED
-    out[mask & ~occ] = FREE
-    return out, mask
-
-
 @numba.njit(cache=True)
 def _predict_kernel(
     grid: NDArray[np.uint8],
@@ -180,9 +156,8 @@ def _within_range_of_known(
     Known cells outside the window count too, up to ``ceil(c_p)`` cells beyond it. The
     squared distances are exact integers (a compiled two-pass Euclidean distance transform,
     Felzenszwalb and Huttenlocher's lower envelope), and a cell is in range when the square
-    root of its squared distance is at most ``c_p``: the test
-    :func:`_within_range_of_known_plain` makes on SciPy's transform, to the bit, at a tenth
-    of its time or less.
+    root of its squared distance is at most ``c_p``: the test a plain reference makes on
+    SciPy's transform, to the bit (``tests/oracles.py``).
     """
     er0, er1, ec0, ec1 = _grown(window, c_p, grid.shape)
     out = np.zeros(window.shape, dtype=np.bool_)
@@ -270,43 +245,67 @@ def _in_range_kernel(
             out[i - i0, j - j0] = d2 <= k_max
 
 
-def _within_range_of_known_plain(
-    grid: NDArray[np.uint8], window: Window, c_p: float
+def predicted_free_cells(
+    grid: NDArray[np.uint8],
+    free: NDArray[np.bool_],
+    prediction_occupied: NDArray[np.bool_],
+    region: Window,
+    c_p: float,
 ) -> NDArray[np.bool_]:
-    """:func:`_within_range_of_known` by SciPy's Euclidean distance transform (reference)."""
-    er0, er1, ec0, ec1 = _grown(window, c_p, grid.shape)
-    unknown = grid[er0:er1, ec0:ec1] == UNKNOWN
-    if unknown.all():
-        return np.zeros(window.shape, dtype=np.bool_)
-    d = ndimage.distance_transform_edt(unknown)
-    inner = d[window.r0 - er0 : window.r1 - er0, window.c0 - ec0 : window.c1 - ec0]
-    return np.asarray(inner <= c_p)
+    """Known free cells plus the cells of ``region`` predicted free, over the full grid.
 
+    Parameters
+    ----------
+    grid : ndarray of shape (H, W), uint8
+        The robot's map.
+    free : ndarray of shape (H, W), bool
+        Its known free cells (``grid == FREE``); copied, not modified.
+    prediction_occupied : ndarray of shape (H, W), bool
+        Cells the predictor never predicts free (:func:`predict`).
+    region : Window
+        Cells predicted (the local window, or the whole grid).
+    c_p : float
+        Prediction range, cells.
 
-def prediction_region(ctx: PlanningContext) -> Window:
-    """Cells the oracle predicts at a planning step.
-
-    The local window around the robot (the paper protocol), or the whole grid with
-    ``protocol.prediction_extent = "all"`` (the authors' public code, where the window only
-    bounds DA's set R and the candidate frontiers).
     """
-    shape = ctx.robot_map.shape
-    if ctx.config.protocol.prediction_extent == "all":
-        return Window(0, shape[0], 0, shape[1])
-    half = window_half_cells(ctx.config.prediction.window_m, ctx.frame.cell_size)
-    return local_window(ctx.robot, shape, half)
-
-
-def predicted_free_cells(ctx: PlanningContext) -> NDArray[np.bool_]:
-    """Known free cells plus the cells predicted free (:func:`prediction_region`), full grid."""
-    m = ctx.robot_map
-    region = prediction_region(ctx)
-    pgrid, _ = predict(
-        m.grid,
-        ctx.services.prediction_world.not_predicted_free,
-        region,
-        ctx.config.prediction.c_p_cells,
-    )
-    out = m.free.copy()
+    pgrid, _ = predict(grid, prediction_occupied, region, c_p)
+    out = free.copy()
     out[region.slices()] |= pgrid == FREE
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class Predictor:
+    """The oracle predictor of one episode: the prediction environment, window and range.
+
+    Parameters
+    ----------
+    occupied : ndarray of shape (H, W), bool
+        Cells the predictor never predicts free (the prediction environment's
+        :attr:`~darepro.world.truth.World.not_predicted_free`).
+    half : int
+        Half-width of the local window, cells (:func:`window_half_cells`).
+    c_p : float
+        Prediction range, cells.
+
+    """
+
+    occupied: NDArray[np.bool_]
+    half: int
+    c_p: float
+
+    def window(self, robot: tuple[int, int], shape: tuple[int, int], grow: int = 0) -> Window:
+        """Return the local window around ``robot`` (grown by ``grow`` cells), clipped."""
+        return local_window(robot, shape, self.half + grow)
+
+    def predict(
+        self, grid: NDArray[np.uint8], window: Window
+    ) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
+        """:func:`predict` over ``window`` with this predictor's environment and range."""
+        return predict(grid, self.occupied, window, self.c_p)
+
+    def free_cells(
+        self, grid: NDArray[np.uint8], free: NDArray[np.bool_], region: Window
+    ) -> NDArray[np.bool_]:
+        """:func:`predicted_free_cells` over ``region``."""
+        return predicted_free_cells(grid, free, self.occupied, region, self.c_p)

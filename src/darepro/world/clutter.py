@@ -225,7 +225,8 @@ def make_clutter(
     Returns the number of triangles.
     """
     cfg = config if config is not None else ClutterConfig()
-    world = load_world(map_path, episode if episode is not None else EpisodeConfig())
+    cfg_e = episode if episode is not None else EpisodeConfig()
+    world = load_world(map_path, cfg_e.grid, cfg_e.sensor.max_range_m)
     starts = start_cells(world, map_path)
     tri = sample_clutter(world, starts, k, role, base_seed, cfg)
     seg = triangle_segments(tri)

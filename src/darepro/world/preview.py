@@ -31,7 +31,7 @@ def show_map(path: str | Path, out: str | Path, options: RasterOptions | None = 
     if imp is not None:
         world = build_world(imp.walls, cfg.grid, cfg.sensor.max_range_m)
     else:
-        world = load_world(path, cfg)
+        world = load_world(path, cfg.grid, cfg.sensor.max_range_m)
     starts = start_cells(world, path)
     x0, x1, y0, y1 = world.frame.extent_xy
     panels = 2 if imp is not None else 1

@@ -195,19 +195,13 @@ def public_starts(world: World, seed: int = 42) -> NDArray[np.int64]:
     return np.stack([rows, cols], axis=1).astype(np.int64)
 
 
-def start_cells(
-    world: World, map_path: str | Path | None, rule: str = "farthest_point", seed: int = 0
-) -> NDArray[np.int64]:
+def start_cells(world: World, map_path: str | Path | None) -> NDArray[np.int64]:
     """Return the start cells of a map: from its starts file if present, else sampled.
 
-    With ``rule="uniform"`` (``protocol.starts``) the starts file is ignored and
-    :func:`uniform_starts` draws them with ``seed``; with ``rule="public"``,
-    :func:`public_starts` (every interior cell, the public code's order).
+    The paper protocol's starts (``protocol.starts = "farthest_point"``); the episode's
+    starts rule picks among this, :func:`uniform_starts` and :func:`public_starts`
+    (:mod:`darepro.sim.rules.environment`).
     """
-    if rule == "uniform":
-        return uniform_starts(world, N_STARTS, seed)
-    if rule == "public":
-        return public_starts(world, seed)
     if map_path is not None:
         sp = starts_path_for(map_path)
         if sp.exists():

@@ -354,40 +354,6 @@ def _segment_box_distance(
     return np.where(overlap & straddles, 0.0, d)
 
 
-def segment_index_reference(
-    segments: NDArray[np.float64], frame: GridFrame, reach_m: float, bucket_m: float = 1.0
-) -> SegmentIndex:
-    """:func:`build_segment_index` by a shapely STRtree query of every bucket (the reference).
-
-    Slower (about 10 s for the 12637 segments of a 1700 x 1000 pixel image map); the tests
-    and ``benchmarks/bench_world_build.py`` check that both give the same index.
-    """
-    x0, x1, y0, y1 = frame.extent_xy
-    cols = max(1, math.ceil((x1 - x0) / bucket_m))
-    rows = max(1, math.ceil((y1 - y0) / bucket_m))
-    bx = x0 + np.arange(cols) * bucket_m
-    by = y0 + np.arange(rows) * bucket_m
-    gx, gy = np.meshgrid(bx, by)  # (rows, cols)
-    boxes = shapely.box(gx.ravel(), gy.ravel(), gx.ravel() + bucket_m, gy.ravel() + bucket_m)
-    lines = shapely.linestrings(segments.reshape(-1, 2, 2))
-    tree = shapely.STRtree(lines)
-    pairs = tree.query(boxes, predicate="dwithin", distance=reach_m)
-    bucket_ids, seg_ids = pairs[0], pairs[1]
-    order = np.lexsort((seg_ids, bucket_ids))
-    bucket_ids, seg_ids = bucket_ids[order], seg_ids[order]
-    counts = np.bincount(bucket_ids, minlength=rows * cols)
-    starts = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    return SegmentIndex(
-        segments=segments,
-        origin_xy=(float(x0), float(y0)),
-        bucket_m=bucket_m,
-        shape=(rows, cols),
-        starts=starts,
-        items=seg_ids.astype(np.int64),
-        reach_m=reach_m,
-    )
-
-
 @dataclass(frozen=True, eq=False)
 class World:
     """A map's walls and their ground-truth raster.

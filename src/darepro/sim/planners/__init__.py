@@ -57,6 +57,7 @@ if TYPE_CHECKING:
         PlanningContext,
         check_decision,
     )
+    from darepro.sim.rules.planning import CandidatesRule
 
 _FROM_BASE = frozenset({"Decision", "PlannerContractError", "PlanningContext", "check_decision"})
 
@@ -82,6 +83,7 @@ __all__ = [
     "planner_names",
     "planner_params_type",
     "register_planner",
+    "register_variant",
     "resolve_planner_config",
 ]
 
@@ -150,10 +152,18 @@ class PlannerSpec:
         in order, each as ``prefix + value``. Default: every field, prefixed by its name
         without underscores. See :meth:`variant`.
     searches_window : bool
-        Under ``protocol.candidates = "nearest"``, the robot's breadth-first search runs
+        Under the public code's candidates rule, the robot's breadth-first search runs
         until it has also reached every passable cell of the local window (distance
         advantage's set R), as the public code's distance advantage and the planners it
         derives from it do (:meth:`~darepro.sim.planners.base.PlanningContext.breadth_first`).
+    rules : tuple of str
+        The planner-specific rules of the protocol it reads (``candidates``, ``ig``;
+        :data:`darepro.sim.rules.RULES`): a switch of such a rule changes only the episodes
+        of the planners that declare it (the ablation runs it for them alone).
+    variants : mapping of str to callable
+        Implementations under the candidates rule's other variants, by variant name
+        (``nearest``: the public code's candidates), registered with
+        :func:`register_variant`; the episode binds the one its rule picks, once.
 
     """
 
@@ -170,6 +180,8 @@ class PlannerSpec:
     collapse: Callable[[Params], str | None] | None = None
     path_params: tuple[tuple[str, str], ...] | None = None
     searches_window: bool = False
+    rules: tuple[str, ...] = ()
+    variants: Mapping[str, Callable[..., Decision | None]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.label:
@@ -219,16 +231,20 @@ class PlannerSpec:
             return bool(self.uses_predictions(self.plain_params(params)))
         return bool(self.uses_predictions)
 
-    def bind(self, params: Any) -> Callable[[PlanningContext], Decision | None]:
+    def bind(
+        self, params: Any, candidates: CandidatesRule | None = None
+    ) -> Callable[[PlanningContext], Decision | None]:
         """Return ``plan(ctx)`` with the parameters bound (checked, defaults filled in).
 
-        A planner from outside darepro (a plugin) is returned inside the guard of
-        :mod:`darepro.sim.planners._guard`: its exceptions, exits, wrong return types and
-        changes to the robot's map end in one clear error.
+        ``candidates``: the episode's candidates rule, which picks the implementation
+        (:attr:`variants`); the planner's own function without one. A planner from outside
+        darepro (a plugin) is returned inside the guard of :mod:`darepro.sim.planners._guard`:
+        its exceptions, exits, wrong return types and changes to the robot's map end in one
+        clear error.
         """
         from darepro.sim.planners._guard import guarded, is_plugin
 
-        fn = self.fn
+        fn = self.fn if candidates is None else candidates.implementation(self.fn, self.variants)
         if self.params_type is None:
             self.params(params)
             plan: Callable[[PlanningContext], Decision | None] = fn
@@ -371,6 +387,29 @@ def register_planner(
         spec = PlannerSpec(name, fn, params, doc.splitlines()[0] if doc else "", **declared)
         _REGISTRY[name] = spec
         fn.__darepro_planner__ = spec  # type: ignore[attr-defined]
+        return fn
+
+    return deco
+
+
+def register_variant(
+    name: str, candidates: str
+) -> Callable[[Callable[..., Decision | None]], Callable[..., Decision | None]]:
+    """Register a function as planner ``name``'s implementation under a candidates rule.
+
+    ``candidates``: the rule's variant name (``"nearest"``, the public code's candidates;
+    :class:`~darepro.sim.rules.planning.CandidatesRule`). The function takes what the
+    planner takes; the planner must be registered first (in the same module, above).
+    """
+
+    def deco(fn: Callable[..., Decision | None]) -> Callable[..., Decision | None]:
+        spec = _REGISTRY.get(name)
+        if spec is None:
+            raise ValueError(f"register_variant({name!r}): no planner {name!r} registered yet")
+        _check_arity(name, fn, spec.params_type)
+        spec = dataclasses.replace(spec, variants={**spec.variants, candidates: fn})
+        _REGISTRY[name] = spec
+        spec.fn.__darepro_planner__ = spec  # type: ignore[attr-defined]
         return fn
 
     return deco
@@ -565,11 +604,6 @@ def planner_names(entry_points: bool = True) -> list[str]:
     return sorted(names)
 
 
-def planner_specs() -> list[PlannerSpec]:
-    """Return the spec of every known planner (entry points loaded), sorted by name."""
-    return [get_planner(n) for n in planner_names()]
-
-
 def planner_infos() -> list[PlannerInfo]:
     """Describe every known planner (``darepro planners``), sorted by name.
 
@@ -579,7 +613,7 @@ def planner_infos() -> list[PlannerInfo]:
     """
     from darepro.sim.planners._listing import builtin_infos, info_of_spec
 
-    infos = {i.name: i for i in builtin_infos(list(__path__), _SHARED_MODULES)}
+    infos = {i.name: i for i in builtin_infos(list(__path__), _SHARED_MODULES, _REGISTRY)}
     for name, spec in list(_REGISTRY.items()):
         infos.setdefault(name, info_of_spec(spec))
     for name in _entry_points():

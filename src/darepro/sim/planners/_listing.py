@@ -25,7 +25,7 @@ import importlib.util
 import inspect
 import pkgutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -92,8 +92,13 @@ def builtin_modules(path: list[str], shared: frozenset[str]) -> list[str]:
     )
 
 
-def builtin_infos(path: list[str], shared: frozenset[str]) -> list[PlannerInfo]:
-    """Describe every built-in planner, from its source where it is readable."""
+def builtin_infos(
+    path: list[str], shared: frozenset[str], registry: Mapping[str, Any]
+) -> list[PlannerInfo]:
+    """Describe every built-in planner, from its source where it is readable.
+
+    ``registry``: the planner registry (name to spec), which a module imported here fills.
+    """
     out = []
     for name in builtin_modules(path, shared):
         module = f"{PACKAGE}.{name}"
@@ -103,10 +108,8 @@ def builtin_infos(path: list[str], shared: frozenset[str]) -> list[PlannerInfo]:
                 continue
             except _Unreadable:
                 pass
-        from darepro.sim.planners import _REGISTRY
-
         mod = importlib.import_module(module)
-        out += [info_of_spec(s) for s in _REGISTRY.values() if s.fn.__module__ == mod.__name__]
+        out += [info_of_spec(s) for s in registry.values() if s.fn.__module__ == mod.__name__]
     return out
 
 

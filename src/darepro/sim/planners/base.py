@@ -16,14 +16,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.config import EpisodeConfig
 from darepro.errors import DareproError
 from darepro.grid import FREE, GridFrame
 
 if TYPE_CHECKING:  # annotations only: importing this module imports no numba kernel
     from darepro.sim.breadth_first import BfsResult
-    from darepro.sim.paths import PathSearch, SearchResult
+    from darepro.sim.paths import PathSearch, SearchTree
+    from darepro.sim.predictions import Window
     from darepro.sim.robot_map import RobotMap
+    from darepro.sim.rules.build import PlanningRules
     from darepro.sim.services import EpisodeServices
 
 
@@ -99,9 +100,15 @@ class PlanningContext:
     robot_map : RobotMap
         The robot's map; read only.
     frame : GridFrame
-    config : EpisodeConfig
+    rules : PlanningRules
+        The protocol's rules that planning depends on (:mod:`darepro.sim.rules.planning`):
+        the robot's searches, the cells paths use, the frontiers, the prediction extent,
+        the candidates and IG's score. A planner reads them through this context's methods
+        (:meth:`search_from_robot`, :attr:`passable`, :attr:`frontier`); only the planners
+        they are about read the candidates and IG rules themselves.
     services : EpisodeServices
-        Episode-wide helpers: path search work arrays, predictions, gain caches.
+        Episode-wide helpers: path search work arrays, the oracle predictor and its window,
+        gain caches.
     step : int
         Number of moves made so far.
     searches_window : bool
@@ -114,7 +121,7 @@ class PlanningContext:
     robot: tuple[int, int]
     robot_map: RobotMap
     frame: GridFrame
-    config: EpisodeConfig
+    rules: PlanningRules
     services: EpisodeServices
     step: int
     searches_window: bool = False
@@ -127,82 +134,75 @@ class PlanningContext:
         return self.services.search
 
     @property
+    def window_half(self) -> int:
+        """Half-width of the local window, cells (``prediction.window_m``)."""
+        return self.services.predictor.half
+
+    def local_window(self, grow: int = 0) -> Window:
+        """Return the local window around the robot (grown by ``grow`` cells), clipped."""
+        return self.services.predictor.window(self.robot, self.robot_map.shape, grow)
+
+    @property
     def passable(self) -> NDArray[np.bool_]:
-        """Cells the robot's paths may use.
+        """Cells the robot's paths may use (the path-map rule).
 
         Known free cells (the paper protocol), or known and predicted free cells
         (``protocol.path_map = "predicted"``, for every planner).
         """
-        if self.config.protocol.path_map == "known":
-            return self.robot_map.free
-        if "passable" not in self._cache:
-            from darepro.sim.predictions import predicted_free_cells
+        out = self._cache.get("passable")
+        if out is None:
+            out = self._cache["passable"] = self.rules.paths.passable(self)
+        return out
 
-            self._cache["passable"] = predicted_free_cells(self)
-        return self._cache["passable"]
+    def predicted_free(self) -> NDArray[np.bool_]:
+        """Known free cells plus the cells predicted free in the prediction extent, full grid."""
+        out = self._cache.get("predicted_free")
+        if out is None:
+            m = self.robot_map
+            region = self.rules.extent.region(self.services.predictor, self.robot, m.shape)
+            out = self.services.predictor.free_cells(m.grid, m.free, region)
+            self._cache["predicted_free"] = out
+        return out
 
     @property
     def frontier(self) -> NDArray[np.bool_]:
-        """Frontier cells the planners may choose as goals.
+        """Frontier cells the planners may choose as goals (the frontier rule).
 
-        All frontier cells in the paper protocol. ``protocol.frontier_min_distance_cells``
-        drops those nearer than that (path length from the robot), and the robot's own
-        cell is never a goal (it can be a frontier off a cell centre, under line-of-sight
-        motion, or under ray-traversal mapping); under ``adjacent4_decimated`` it is taken
-        out before the thinning, as the public code does
-        (:func:`~darepro.sim.frontiers.without_cell`). A snapshot of the map's frontier
-        layer when unreachable frontiers are forgotten during the plan.
+        All frontier cells in the paper protocol but the robot's own (a frontier off a cell
+        centre, under line-of-sight motion, or under ray-traversal mapping);
+        ``protocol.frontier_min_distance_cells`` drops those nearer than that (path length
+        from the robot). A snapshot of the map's frontier layer when unreachable frontiers
+        are forgotten during the plan
+        (:meth:`~darepro.sim.rules.planning.FrontierRule.goals`).
         """
-        m = self.robot_map
-        proto = self.config.protocol
-        min_d = proto.frontier_min_distance_cells
-        if min_d <= 0.0 and not m.frontier[self.robot] and proto.unreachable_frontiers == "keep":
-            return m.frontier
-        if "frontier" not in self._cache:
-            from darepro.sim.frontiers import without_cell
-
-            out = without_cell(m.frontier, m.raw_frontier, self.robot)
-            if min_d > 0.0:
-                near = self.search.search(
-                    self.robot,
-                    self.passable,
-                    m.penalty,
-                    m.frontier,
-                    max_length=math.nextafter(min_d, -math.inf),
-                    connectivity=self.config.protocol.connectivity,
-                )
-                f = near.targets_found
-                out.ravel()[f] = False
-            self._cache["frontier"] = out
-        return self._cache["frontier"]
+        out = self._cache.get("frontier")
+        if out is None:
+            out = self._cache["frontier"] = self.rules.frontiers.goals(self)
+        return out
 
     def breadth_first(self) -> BfsResult:
-        """Return the robot's breadth-first search of this plan (``protocol.ties = "public"``).
+        """Return the robot's breadth-first search of this plan.
 
-        From the robot over :attr:`passable` cells, until every cell of :attr:`frontier`
-        is reached, and, with ``protocol.candidates = "nearest"`` for a planner that
-        :attr:`searches_window`, every passable cell of the local window too (distance
-        advantage's set R). Computed once a plan; with any other ``ties``, it only tells
-        which cells are reachable (steps of the protocol's connectivity). A search whose
-        queue would overflow the public code's adds to :attr:`events`.
+        From the robot over :attr:`passable` cells (steps of the search rule's
+        connectivity), until every cell of :attr:`frontier` is reached, and, under the
+        public code's candidates for a planner that :attr:`searches_window`, every passable
+        cell of the local window too (distance advantage's set R). Computed once a plan: it
+        is the public code's search of the plan (``protocol.ties = "public"``), and with
+        any other ties it tells which cells are reachable. A search whose queue would
+        overflow the public code's adds to :attr:`events`.
         """
-        if "bfs" not in self._cache:
-            from darepro.sim.breadth_first import queue_limit
-            from darepro.sim.predictions import local_window, window_half_cells
-
+        out: BfsResult | None = self._cache.get("bfs")
+        if out is None:
             bf = self.services.breadth_first
             bf.set_passable(self.passable)
+            rules = self.rules
             also = None
-            if self.config.protocol.candidates == "nearest" and self.searches_window:
-                half = window_half_cells(self.config.prediction.window_m, self.frame.cell_size)
-                win = local_window(self.robot, self.robot_map.shape, half)
-                also = np.zeros_like(self.passable)
-                also[win.slices()] = self.passable[win.slices()]
-            res = bf.search(self.robot, self.frontier, self.config.protocol.connectivity, also)
-            if self.config.protocol.ties == "public" and res.peak_queue >= queue_limit(bf.shape):
+            if self.searches_window:
+                also = rules.candidates.also_reach(self, self.window_half)
+            out = bf.search(self.robot, self.frontier, rules.search.connectivity, also)
+            if rules.search.overflows(out.peak_queue, bf.shape):
                 self.events.append(QUEUE_OVERFLOW)
-            self._cache["bfs"] = res
-        out: BfsResult = self._cache["bfs"]
+            self._cache["bfs"] = out
         return out
 
     def search_from_robot(
@@ -212,8 +212,15 @@ class PlanningContext:
         max_length: float = math.inf,
         stop_mask: NDArray[np.bool_] | None = None,
         region: tuple[int, int, int, int] | None = None,
-    ) -> SearchResult:
-        """Shortest paths from the robot through known free cells (see :mod:`~darepro.sim.paths`).
+        keep: bool = False,
+    ) -> SearchTree:
+        """Shortest paths from the robot through :attr:`passable` cells, by the search rule.
+
+        Dijkstra with the wall penalty's ties (:mod:`~darepro.sim.paths`, the paper
+        protocol), or the public code's breadth-first search
+        (:mod:`~darepro.sim.breadth_first`, which reaches every target: ``stop_after``,
+        ``max_length`` and ``stop_mask`` do not apply to it). Either way a
+        :class:`~darepro.sim.paths.SearchTree`.
 
         Parameters
         ----------
@@ -228,43 +235,18 @@ class PlanningContext:
             Cells counted for ``stop_after``.
         region : tuple of int, optional
             ``(r0, r1, c0, c1)`` the search may not leave.
+        keep : bool
+            Return a result that stays valid through the plan's later searches (the search's
+            work arrays copied where they are shared, :meth:`SearchTree.detached`).
 
         """
-        m = self.robot_map
-        if self.config.protocol.ties == "public":
-            return self._breadth_first_from_robot(targets, region)
-        tgt = self.frontier if targets is None else targets
-        return self.search.search(
-            self.robot,
-            self.passable,
-            m.penalty,
-            tgt,
-            stop_after=stop_after,
-            max_length=max_length,
-            stop_mask=stop_mask,
-            region=region,
-            connectivity=self.config.protocol.connectivity,
+        return self.rules.search.from_robot(
+            self, targets, stop_after, max_length, stop_mask, region, keep
         )
-
-    def _breadth_first_from_robot(
-        self, targets: NDArray[np.bool_] | None, region: tuple[int, int, int, int] | None
-    ) -> Any:
-        """:meth:`search_from_robot` under ``ties = "public"``: breadth-first, all targets."""
-        if targets is None and region is None:
-            return self.breadth_first()
-        passable = self.passable
-        if region is not None:
-            r0, r1, c0, c1 = region
-            inside = np.zeros_like(passable)
-            inside[max(r0, 0) : r1, max(c0, 0) : c1] = passable[max(r0, 0) : r1, max(c0, 0) : c1]
-            passable = inside
-        bf = self.services.breadth_work
-        bf.set_passable(passable)
-        return bf.search(self.robot, self.frontier if targets is None else targets)
 
     def decision_to(
         self,
-        result: SearchResult | BfsResult,
+        result: SearchTree,
         goal_flat: int,
         score: float,
         candidates: NDArray[np.int64] | None = None,
@@ -329,12 +311,12 @@ def check_decision(decision: Decision, ctx: PlanningContext, planner: str) -> No
     # The robot's own cell (path[0]) is where it stands: under the ray-traversal mapping
     # rule a wall inside it can make it occupied, and the robot may still leave it.
     ahead = path[1:]
-    if not inside.all() or np.any(m.grid[ahead[:, 0], ahead[:, 1]] != FREE):
-        if ctx.config.protocol.path_map == "known" or not inside.all():
-            raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")
-        if not ctx.passable[ahead[:, 0], ahead[:, 1]].all():
-            raise PlannerContractError(
-                f"planner {planner!r}: path leaves the known and predicted free cells"
-            )
-    if ctx.config.protocol.connectivity == 4 and np.any(steps.sum(axis=1) != 1):
+    if not inside.all():
+        raise PlannerContractError(f"planner {planner!r}: path leaves the known free cells")
+    paths = ctx.rules.paths
+    if np.any(m.grid[ahead[:, 0], ahead[:, 1]] != FREE) and (
+        not paths.beyond_known or not ctx.passable[ahead[:, 0], ahead[:, 1]].all()
+    ):
+        raise PlannerContractError(f"planner {planner!r}: path leaves {paths.cells}")
+    if ctx.rules.search.connectivity == 4 and np.any(steps.sum(axis=1) != 1):
         raise PlannerContractError(f"planner {planner!r}: path is not 4-connected")

@@ -8,9 +8,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from darepro.sim.distances import WindowGraph, _dial_kernel, distance_field, pairwise_sum
-from darepro.sim.planners import register_planner
-from darepro.sim.planners.base import Decision, PlanningContext
+from darepro.sim.distances import RestrictedGraph, WindowGraph, dial, pairwise_sum
+from darepro.sim.planners import register_planner, register_variant
+from darepro.sim.planners.base import QUEUE_OVERFLOW, Decision, PlanningContext
 from darepro.sim.planners.local import (
     LocalView,
     local_view,
@@ -18,15 +18,21 @@ from darepro.sim.planners.local import (
     passable_window,
     prediction_patch,
 )
-from darepro.sim.planners.nearest_candidates import advantage_of_nearest
-from darepro.sim.predictions import Window, predicted_free_cells
+from darepro.sim.planners.nearest_candidates import choose, nearest_candidates
+from darepro.sim.predictions import Window
 
-_BOUND_SLACK = 1e-9
+BOUND_SLACK = 1e-9
 """Relative widening of the farness upper bounds, so float rounding never prunes the best."""
 
 
 @register_planner(
-    "da", label="DA", title="Dist. Adv.", colour="#55a868", marker="s", searches_window=True
+    "da",
+    label="DA",
+    title="Dist. Adv.",
+    colour="#55a868",
+    marker="s",
+    searches_window=True,
+    rules=("candidates",),
 )
 def distance_advantage(ctx: PlanningContext) -> Decision | None:
     """Distance advantage: ``t* = argmax_t ( mean_{s' in R} d(t, s') - d(s, t) )`` (eq. 5).
@@ -53,19 +59,18 @@ def distance_advantage(ctx: PlanningContext) -> Decision | None:
     Predictions
         From ``config.prediction`` (window size, ``c_p``) and the prediction environment.
     Public code
-        With ``protocol.candidates = "nearest"`` the candidates, ``R`` and the distances
-        are the authors' public code's (:mod:`~darepro.sim.planners.nearest_candidates`).
+        Under the public code's candidates rule (``protocol.candidates = "nearest"``) the
+        candidates, ``R`` and the distances are the authors' public code's
+        (:func:`distance_advantage_of_nearest`).
     """
-    if ctx.config.protocol.candidates == "nearest":
-        return advantage_of_nearest(ctx)
     view = local_view(ctx)
     s = ctx.frame.cell_size
     width = ctx.frame.shape[1]
     win = view.window
-    conn = ctx.config.protocol.connectivity
-    if ctx.config.protocol.prediction_extent == "all":
+    conn = ctx.rules.search.connectivity
+    if ctx.rules.extent.whole_grid:
         # The whole grid is predicted: distances may leave the window, R stays inside it.
-        graph: WindowGraph = _RestrictedGraph(predicted_free_cells(ctx), win, conn)
+        graph: WindowGraph = RestrictedGraph(ctx.predicted_free(), win, conn)
         origin = (0, 0)
     else:
         graph = WindowGraph(passable_window(view), conn)
@@ -116,7 +121,7 @@ def advantage_by_bounds(
     search for each outside it.
     """
     w = ctx.frame.shape[1]
-    graph = _RestrictedGraph(passable, win, ctx.config.protocol.connectivity)
+    graph = RestrictedGraph(passable, win, ctx.rules.search.connectivity)
     reach, total, n_reach = graph.distances(ctx.robot)
     cw = np.stack([cands // w, cands % w], axis=1)
     inside = np.isfinite(reach[cw[:, 0], cw[:, 1]])
@@ -142,22 +147,53 @@ def _argmax_distance_advantage(
     upper: NDArray[np.float64],
     reach: NDArray[np.float64],
 ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
-    """Branch and bound for the best advantage (see :func:`branch_and_bound_plain`).
+    """Branch and bound over candidate frontiers (window cells) for the best advantage.
 
-    The whole loop runs compiled (:func:`_branch_and_bound_kernel`), with the same float
-    operations in the same order, so the same result to the bit. On the whole-grid graph of
-    ``prediction_extent = "all"`` (:class:`_RestrictedGraph`) each candidate's search stops
-    once every cell of R has settled, since only R's distances enter the score and the
-    bounds, and R's mean is summed in NumPy's order (:func:`pairwise_sum`).
+    Two upper bounds of ``far(t_j)`` are kept for every candidate, both from the triangle
+    inequality, and a candidate is searched only while its bound can still beat the best
+    exact score. After searching from ``t_i``:
+
+    * ``far(t_i) + d(t_i, t_j)`` (every cell reached via ``t_i``);
+    * ``mean_s min(d(r, t_j) + d(r, s), d(t_i, t_j) + d(t_i, s))``: each cell ``s`` reached
+      via whichever of the robot ``r`` and ``t_i`` is shorter. Any choice per cell bounds
+      the mean, so the cells are binned by ``d(r, s) - d(t_i, s)`` and one threshold per
+      candidate picks the branch bin by bin (exact up to one bin's width, and still valid).
+
+    The whole loop runs compiled (:func:`_branch_and_bound_kernel`); ``tests/oracles.py``
+    holds the same loop in NumPy, and ``tests/test_episode_exact.py`` replays episodes with
+    it. On the whole-grid graph of ``prediction_extent = "all"``
+    (:class:`~darepro.sim.distances.RestrictedGraph`) each candidate's search stops once
+    every cell of R has settled, since only R's distances enter the score and the bounds,
+    and R's mean is summed in NumPy's order (:func:`~darepro.sim.distances.pairwise_sum`).
+
+    Parameters
+    ----------
+    graph : WindowGraph
+        Known or predicted free cells of the window.
+    cells : ndarray of shape (K, 2), int64
+        Candidate frontier cells (window coordinates), in settle order.
+    d_robot : ndarray of shape (K,), float64
+        ``d(s, t)`` for each candidate (the robot's driving distance), cells.
+    upper : ndarray of shape (K,), float64
+        Valid upper bounds of ``far(t)`` known beforehand, cells.
+    reach : ndarray of shape (h, w), float64
+        Distances from the robot through the window's passable cells (``inf`` outside R).
+
+    Returns
+    -------
+    best : int
+        Index of the winning candidate: the largest ``far(t) - d(s, t)``, the first
+        (nearest) one on ties.
+    evaluated : ndarray of shape (K,), bool
+        Candidates whose farness was computed exactly.
+    farness : ndarray of shape (K,), float64
+        ``far(t)`` in cells where evaluated, NaN elsewhere.
+
     """
-    if isinstance(graph, _RestrictedGraph):
-        watched, restricted = graph._watched, True
-    elif type(graph) is WindowGraph:
-        watched, restricted = graph._passable, False
-    else:
-        return branch_and_bound_plain(graph, cells, d_robot, upper, reach)
+    restricted = isinstance(graph, RestrictedGraph)
+    watched = graph.watched if isinstance(graph, RestrictedGraph) else graph.passable
     k = len(cells)
-    pw = graph._width
+    pw = graph.width
     # R's distances from the robot and padded indices, row-major (the order of reach[in_r])
     x = np.empty(reach.size, dtype=np.float64)
     r_idx = np.empty(reach.size, dtype=np.int64)
@@ -166,12 +202,12 @@ def _argmax_distance_advantage(
     cells_p = np.asarray((cells[:, 0] + 1) * pw + cells[:, 1] + 1, dtype=np.int64)
     farness = np.full(k, np.nan)
     evaluated = np.zeros(k, dtype=np.bool_)
-    dist = np.empty(graph._passable.shape[0], dtype=np.float64)
+    dist = np.empty(graph.passable.shape[0], dtype=np.float64)
     best = _branch_and_bound_kernel(
-        graph._blank,
-        graph._ortho,
-        graph._diag,
-        graph._buckets,
+        graph.blank,
+        graph.ortho,
+        graph.diag,
+        graph.buckets,
         dist,
         cells_p,
         np.ascontiguousarray(d_robot, dtype=np.float64),
@@ -179,7 +215,7 @@ def _argmax_distance_advantage(
         a,
         x[:n],
         r_idx[:n],
-        _BOUND_SLACK,
+        BOUND_SLACK,
         farness,
         evaluated,
         watched,
@@ -207,80 +243,6 @@ def _reachable_cells(
     return n
 
 
-def branch_and_bound_plain(
-    graph: WindowGraph,
-    cells: NDArray[np.int64],
-    d_robot: NDArray[np.float64],
-    upper: NDArray[np.float64],
-    reach: NDArray[np.float64],
-) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
-    """Branch and bound over candidate frontiers (window cells) for the best advantage.
-
-    Two upper bounds of ``far(t_j)`` are kept for every candidate, both from the triangle
-    inequality, and a candidate is searched only while its bound can still beat the best
-    exact score. After searching from ``t_i``:
-
-    * ``far(t_i) + d(t_i, t_j)`` (every cell reached via ``t_i``);
-    * ``mean_s min(d(r, t_j) + d(r, s), d(t_i, t_j) + d(t_i, s))``: each cell ``s`` reached
-      via whichever of the robot ``r`` and ``t_i`` is shorter. Any choice per cell bounds
-      the mean, so the cells are binned by ``d(r, s) - d(t_i, s)`` and one threshold per
-      candidate picks the branch bin by bin (exact up to one bin's width, and still valid).
-
-    Parameters
-    ----------
-    graph : WindowGraph
-        Known or predicted free cells of the window.
-    cells : ndarray of shape (K, 2), int64
-        Candidate frontier cells (window coordinates), in settle order.
-    d_robot : ndarray of shape (K,), float64
-        ``d(s, t)`` for each candidate (the robot's driving distance), cells.
-    upper : ndarray of shape (K,), float64
-        Valid upper bounds of ``far(t)`` known beforehand, cells.
-    reach : ndarray of shape (h, w), float64
-        Distances from the robot through the window's passable cells (``inf`` outside R).
-
-    Returns
-    -------
-    best : int
-        Index of the winning candidate: the largest ``far(t) - d(s, t)``, the first
-        (nearest) one on ties.
-    evaluated : ndarray of shape (K,), bool
-        Candidates whose farness was computed exactly.
-    farness : ndarray of shape (K,), float64
-        ``far(t)`` in cells where evaluated, NaN elsewhere.
-
-    """
-    k = len(cells)
-    in_r = np.isfinite(reach)
-    x = reach[in_r]
-    n = x.size
-    a = reach[cells[:, 0], cells[:, 1]]
-    upper = upper + _BOUND_SLACK * (1.0 + np.abs(upper))
-    farness = np.full(k, np.nan)
-    evaluated = np.zeros(k, dtype=np.bool_)
-    best = -1
-    best_score = -math.inf
-    while True:
-        bound = np.where(evaluated, -math.inf, upper - d_robot)
-        i = int(np.argmax(bound))  # first maximum: the nearer candidate on ties
-        if bound[i] == -math.inf:
-            break
-        if best >= 0 and (bound[i] < best_score or (bound[i] == best_score and i > best)):
-            break
-        dist, total, count = graph.distances((int(cells[i, 0]), int(cells[i, 1])))
-        far = total / count
-        farness[i] = far
-        evaluated[i] = True
-        score = far - d_robot[i]
-        if score > best_score or (score == best_score and i < best):
-            best, best_score = i, score
-        b = dist[cells[:, 0], cells[:, 1]]
-        pair = _pair_bound(x, dist[in_r], a, b) / n
-        single = far + b
-        upper = np.minimum(upper, np.minimum(single, pair) + _BOUND_SLACK * (1.0 + far))
-    return best, evaluated, farness
-
-
 @numba.njit(cache=True)
 def _branch_and_bound_kernel(
     blank: NDArray[np.float64],
@@ -300,15 +262,15 @@ def _branch_and_bound_kernel(
     watched: NDArray[np.bool_],
     restricted: bool,
 ) -> int:  # pragma: no cover - compiled
-    """:func:`branch_and_bound_plain` on a padded window graph; return the best index.
+    """:func:`_argmax_distance_advantage`'s loop on a padded window graph; return the best index.
 
-    ``blank``: the graph's starting distances (``WindowGraph._blank``, ``-inf`` where no
+    ``blank``: the graph's starting distances (:attr:`WindowGraph.blank`, ``-inf`` where no
     path may go). ``cells_p`` and ``r_idx``: padded flat indices of the candidates and of
     the cells of R (row-major, the order of ``reach[in_r]``); ``a`` and ``x``: the robot's
     distances to them. Fills ``farness`` and ``evaluated``. ``restricted``: the graph is the
-    whole grid and R its ``watched`` cells reached (``_RestrictedGraph``): a search stops
+    whole grid and R its ``watched`` cells reached (:class:`RestrictedGraph`): a search stops
     when R has settled and ``far`` is R's NumPy-ordered mean, as
-    ``_RestrictedGraph.distances`` gives.
+    :meth:`RestrictedGraph.distances` gives.
     """
     k = cells_p.shape[0]
     n = x.shape[0]
@@ -336,7 +298,7 @@ def _branch_and_bound_kernel(
             break
         dist[:] = blank
         stop = n if restricted else -1
-        total, count = _dial_kernel(cells_p[i], dist, buckets, ortho, diag, watched, stop)
+        total, count = dial(cells_p[i], dist, buckets, ortho, diag, watched, stop)
         lo, hi = _gather_differences(dist, r_idx, x, y, z)
         far = pairwise_sum(y, 0, n) / n if restricted else total / count
         farness[i] = far
@@ -354,51 +316,6 @@ def _branch_and_bound_kernel(
             if t < upper[j]:
                 upper[j] = t
     return best
-
-
-def _pair_bound(
-    x: NDArray[np.float64],
-    y: NDArray[np.float64],
-    a: NDArray[np.float64],
-    b: NDArray[np.float64],
-    bins: int = 128,
-) -> NDArray[np.float64]:
-    """Upper bounds of ``sum_s min(a_j + x_s, b_j + y_s)`` for every ``j`` (see above).
-
-    Cells whose ``z = x - y`` falls in a bin entirely at or below ``b_j - a_j`` take the
-    ``a_j + x_s`` branch, all others the ``b_j + y_s`` branch.
-    """
-    out = np.empty(a.shape[0], dtype=np.float64)
-    _pair_bound_kernel(x, y, a, b, bins, out)
-    return out
-
-
-@numba.njit(cache=True)
-def _pair_bound_kernel(
-    x: NDArray[np.float64],
-    y: NDArray[np.float64],
-    a: NDArray[np.float64],
-    b: NDArray[np.float64],
-    bins: int,
-    out: NDArray[np.float64],
-) -> None:  # pragma: no cover - compiled
-    n = x.shape[0]
-    lo = math.inf
-    hi = -math.inf
-    for s in range(n):
-        z = x[s] - y[s]
-        lo = min(lo, z)
-        hi = max(hi, z)
-    width = (hi - lo) / bins if hi > lo else 1.0
-    cnt = np.zeros(bins + 1, dtype=np.int64)
-    sx = np.zeros(bins + 1, dtype=np.float64)
-    sy = np.zeros(bins + 1, dtype=np.float64)
-    for s in range(n):
-        q = min(int((x[s] - y[s] - lo) / width), bins - 1)
-        cnt[q + 1] += 1
-        sx[q + 1] += x[s]
-        sy[q + 1] += y[s]
-    _bounds_from_bins(cnt, sx, sy, n, lo, width, a, b, out)
 
 
 @numba.njit(cache=True)
@@ -462,12 +379,13 @@ def _pair_bound_runs_kernel(
     bins: int,
     out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """:func:`_pair_bound_kernel` given ``z = x - y`` and its range, to the bit.
+    """Upper bounds of ``sum_s min(a_j + x_s, b_j + y_s)`` for every ``j``, given ``z = x - y``.
 
-    Neighbouring cells of R mostly fall into the same bin, so a bin's sums are carried in
-    registers while the bin repeats and stored when it changes: the same additions in the
-    same order as adding into the bin's slot cell by cell, without a store and reload
-    between consecutive ones (about 45 against 68 µs a search, the gather included).
+    Cells whose ``z`` falls in a bin entirely at or below ``b_j - a_j`` take the ``a_j +
+    x_s`` branch, all others the ``b_j + y_s`` branch. Neighbouring cells of R mostly fall
+    into the same bin, so a bin's sums are carried in registers while the bin repeats and
+    stored when it changes: the same additions in the same order as adding into the bin's
+    slot cell by cell.
     """
     n = x.shape[0]
     width = (hi - lo) / bins if hi > lo else 1.0
@@ -497,19 +415,6 @@ def _pair_bound_runs_kernel(
         sx[cur] = ax
         sy[cur] = ay
     _bounds_from_bins(cnt, sx, sy, n, lo, width, a, b, out)
-
-
-def distance_advantage_exhaustive(
-    view: LocalView, robot: tuple[int, int], width: int
-) -> NDArray[np.float64]:
-    """Return the advantage (cells) of every candidate of ``view``, each searched (for tests)."""
-    passable = passable_window(view)
-    cw = view.to_window(view.candidates, width)
-    out = np.full(len(cw), np.nan)
-    for i, (r, c) in enumerate(cw):
-        _, total, count = distance_field(passable, (int(r), int(c)))
-        out[i] = total / count - view.candidate_d[i]
-    return out
 
 
 def advantage_field(ctx: PlanningContext) -> tuple[LocalView, NDArray[np.float64]]:
@@ -544,23 +449,62 @@ def advantage_field(ctx: PlanningContext) -> tuple[LocalView, NDArray[np.float64
     return view, field
 
 
-class _RestrictedGraph(WindowGraph):
-    """Distances over the whole predicted grid, averaged over the window's cells only.
+@register_variant("da", candidates="nearest")
+def distance_advantage_of_nearest(ctx: PlanningContext) -> Decision | None:
+    """Distance advantage over the public code's nearest candidates.
 
-    ``distances`` returns the full-grid field with ``inf`` outside the window, and the sum
-    and count over the reachable window cells, so ``total / count`` is the mean over R.
+    ``mean_{r in R} D_t(r) - D(t)`` (:mod:`~darepro.sim.planners.nearest_candidates`), ``R``
+    the known or predicted free cells of the local window that the robot can reach by any
+    path. Under the public code's breadth-first search every candidate's sum over R is a
+    breadth-first search that stops once it has reached all of R, the public code's way.
+    With darepro's paths (``connectivity = 8`` in the ablation), the same candidates and R,
+    but the scores ``far(t) - d(t)`` in 8-connected lengths, by the branch and bound
+    (:func:`advantage_by_bounds`).
     """
+    res, cands, length = nearest_candidates(ctx)
+    if len(cands) == 0:
+        return None
+    h, w = ctx.frame.shape
+    win = ctx.local_window()
+    passable = ctx.passable
+    info = {"candidates": float(len(cands))}
+    if not ctx.rules.search.breadth_first:
+        scores = advantage_by_bounds(ctx, passable, win, cands, length)
+        return choose(ctx, res, cands, scores, info)
+    region = np.zeros((h, w), dtype=np.bool_)
+    region[win.slices()] = passable[win.slices()]
+    reach = ctx.breadth_first().reached(region)
+    n = int(np.count_nonzero(reach))
+    sums = _distance_sums(ctx, passable, reach, cands, length + 1.0)
+    scores = np.where(sums >= 0, sums / float(n) - (length + 1.0), np.nan)
+    info["reachable_cells"] = float(n)
+    info["evaluated"] = float(np.count_nonzero(sums >= 0))
+    return choose(ctx, res, cands, scores, info)
 
-    def __init__(self, passable: NDArray[np.bool_], window: Window, connectivity: int) -> None:
-        super().__init__(passable, connectivity)
-        self._inside = np.zeros(passable.shape, dtype=np.bool_)
-        self._inside[window.slices()] = True
-        watched = np.zeros((passable.shape[0] + 2, self._width), dtype=np.bool_)
-        watched[1:-1, 1:-1] = self._inside
-        self._watched = watched.ravel()  # the window, padded like the graph
 
-    def distances(self, source: tuple[int, int]) -> tuple[NDArray[np.float64], float, int]:
-        dist, _, _ = super().distances(source)
-        keep = self._inside & np.isfinite(dist)
-        out = np.where(keep, dist, np.inf)
-        return out, float(out[keep].sum()), int(keep.sum())
+def _distance_sums(
+    ctx: PlanningContext,
+    passable: NDArray[np.bool_],
+    reach: NDArray[np.bool_],
+    cands: NDArray[np.int64],
+    d_robot: NDArray[np.float64],
+) -> NDArray[np.int64]:
+    """``sum_{r in R} D_t(r)`` of every candidate ``t`` that can still win; -1 for the rest.
+
+    Breadth-first, exact integers; each search runs over the whole grid and stops once it
+    has reached all of R (``reach``), and a candidate that the searches before it prove
+    cannot have the best score, or tie it, is not searched
+    (:meth:`~darepro.sim.breadth_first.BreadthFirst.advantage_sums`). The public code
+    searches from every candidate: a search whose queue would have overflowed its queue
+    adds the event, which a search left out could in principle hide.
+    """
+    w = ctx.frame.shape[1]
+    bf = ctx.services.breadth_work
+    bf.set_passable(passable)
+    bf.set_targets(reach)
+    sums = bf.advantage_sums(np.stack([cands // w, cands % w], axis=1), d_robot)
+    if ctx.rules.search.overflows(bf.last_peak, ctx.frame.shape) and (
+        QUEUE_OVERFLOW not in ctx.events
+    ):
+        ctx.events.append(QUEUE_OVERFLOW)
+    return sums

@@ -18,16 +18,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from darepro.config import spec
-from darepro.sim.planners import register_planner
+from darepro.sim.planners import register_planner, register_variant
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.planners.information_gain import (
     InformationGainParams,
-    _gains_of,
-    _ig_collapse,
-    _ig_uses_predictions,
     choose_by_gain,
+    gain_of_nearest,
+    ig_collapse,
+    ig_uses_predictions,
 )
-from darepro.sim.planners.nearest_candidates import gain_of_nearest
 
 DEFAULT_LAMBDA = 1.0
 """Default gain affinity: one metre of path per metre of sqrt(newly seen area)."""
@@ -56,10 +55,11 @@ class SqrtGainParams(InformationGainParams):
     colour="#937860",
     colours={"true": "#da8bc3"},
     marker="v",
-    uses_predictions=_ig_uses_predictions,
-    collapse=_ig_collapse,
+    uses_predictions=ig_uses_predictions,
+    collapse=ig_collapse,
     path_params=(("", "gain"), ("lam", "lambda_m")),
     searches_window=True,
+    rules=("candidates", "ig"),
 )
 def sqrt_information_gain(ctx: PlanningContext, params: SqrtGainParams) -> Decision | None:
     """Square-root information gain: ``argmax_t ( lambda * sqrt(G) - d(s, t) )``, metres.
@@ -69,13 +69,20 @@ def sqrt_information_gain(ctx: PlanningContext, params: SqrtGainParams) -> Decis
         of IG (the union of the would-be scans along the path, ``gain`` estimator).
     Candidates, tie-breaking, predictions, fallback
         As information gain (``lambda_m = 0`` is exactly nearest frontier).
+    Public code
+        Under the public code's candidates rule, ``(lambda * sqrt(G) - D) * s``
+        (:func:`sqrt_information_gain_of_nearest`).
     """
     s = ctx.frame.cell_size
-    if ctx.config.protocol.candidates == "nearest":
-        lam = params.lambda_m
-        return gain_of_nearest(
-            ctx, lambda g, d: lam * np.sqrt(g.astype(np.float64)) - d, _gains_of(params)
-        )
     return choose_by_gain(
         ctx, params, lambda gains, d_m: params.lambda_m * np.sqrt(gains * (s * s)) - d_m
     )
+
+
+@register_variant("igsqrt", candidates="nearest")
+def sqrt_information_gain_of_nearest(
+    ctx: PlanningContext, params: SqrtGainParams
+) -> Decision | None:
+    """Square-root gain over the public code's nearest candidates: ``(lambda sqrt(G) - D) s``."""
+    lam = params.lambda_m
+    return gain_of_nearest(ctx, params, lambda g, d: lam * np.sqrt(g.astype(np.float64)) - d)

@@ -12,18 +12,12 @@ from numpy.typing import NDArray
 
 from darepro.config import SensorConfig, spec
 from darepro.errors import ConfigError
-from darepro.sim.gain import (
-    FootprintCache,
-    region_layers,
-    tree_gains,
-    tree_in_region,
-    tree_region,
-)
-from darepro.sim.paths import SearchResult
-from darepro.sim.planners import register_planner
+from darepro.sim.gain import FootprintCache, region_layers, tree_gains
+from darepro.sim.paths import SearchTree
+from darepro.sim.planners import register_planner, register_variant
 from darepro.sim.planners.base import Decision, PlanningContext
 from darepro.sim.planners.local import LocalView, local_view, nearest_outside, prediction_patch
-from darepro.sim.planners.nearest_candidates import gain_of_nearest
+from darepro.sim.planners.nearest_candidates import choose, nearest_candidates
 
 DEFAULT_LAMBDA_M = 4.0
 """Default gain affinity for Table I, metres of path per unit of log gain (docs, "Planners")."""
@@ -72,12 +66,12 @@ class InformationGainParams:
     )
 
 
-def _ig_uses_predictions(params: Mapping[str, Any]) -> bool:
+def ig_uses_predictions(params: Mapping[str, Any]) -> bool:
     """Only the naive estimator reads predictions; the true one uses the real scans."""
     return bool(params["gain"] != "true")
 
 
-def _ig_collapse(params: Mapping[str, Any]) -> str | None:
+def ig_collapse(params: Mapping[str, Any]) -> str | None:
     """At ``lambda = 0`` the utility is ``-d``: nearest frontier, the same trajectory."""
     return "nf" if float(params["lambda_m"]) == 0.0 else None
 
@@ -90,21 +84,24 @@ def _ig_collapse(params: Mapping[str, Any]) -> str | None:
     colour="#c44e52",
     colours={"true": "#8172b2"},
     marker="^",
-    uses_predictions=_ig_uses_predictions,
-    collapse=_ig_collapse,
+    uses_predictions=ig_uses_predictions,
+    collapse=ig_collapse,
     path_params=(("", "gain"), ("lam", "lambda_m")),
     searches_window=True,
+    rules=("candidates", "ig"),
 )
 def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Decision | None:
     """Information gain: ``t* = argmax_t ( lambda * log G(s, t) - d(s, t) )`` (eq. 4).
 
     Utility
-        ``lambda_m * ln(max(G, 1)) - d(s, t)``, metres. ``G``: cells unknown now that the
-        scans along the shortest path from ``s`` to ``t`` would make known (their union),
-        estimated by ``gain`` (see :mod:`darepro.sim.gain`), at every ``path_stride``-th
-        cell and at ``t``. A gain below one cell counts as one, so that ``log G`` is finite.
-        Since the argmax does not change when ``G`` is scaled, cells and square metres
-        give the same decisions.
+        ``lambda_m * ln(max(G, 1)) - d(s, t)``, metres (IG's rule,
+        :class:`~darepro.sim.rules.planning.IgRule`: ``ln(1 + G)`` under the public code's
+        score). ``G``: cells unknown now that the scans along the shortest path from ``s``
+        to ``t`` would make known (their union; one scan at ``t`` under the public code's
+        gain site), estimated by ``gain`` (see :mod:`darepro.sim.gain`), at every
+        ``path_stride``-th cell and at ``t``. A gain below one cell counts as one, so that
+        ``log G`` is finite. Since the argmax does not change when ``G`` is scaled, cells
+        and square metres give the same decisions.
     Candidates
         The reachable frontier cells of the local window, plus the nearest reachable
         frontier anywhere (which makes ``lambda_m = 0`` exactly nearest frontier).
@@ -114,42 +111,50 @@ def information_gain(ctx: PlanningContext, params: InformationGainParams) -> Dec
         The naive estimator casts its rays on the map completed by the predictor
         (``config.prediction``); the true one does not need them.
     Public code
-        With ``protocol.candidates = "nearest"`` the candidates and the score are the
-        authors' public code's (:mod:`~darepro.sim.planners.nearest_candidates`).
+        Under the public code's candidates rule (``protocol.candidates = "nearest"``), its
+        candidates and its score (:func:`information_gain_of_nearest`).
     """
-    if ctx.config.protocol.candidates == "nearest":
-        lam = params.lambda_m / ctx.frame.cell_size
-        if ctx.config.protocol.ig_score == "log1p":
-            return gain_of_nearest(
-                ctx, lambda g, d: lam * np.log1p(g.astype(np.float64)) - d, _gains_of(params)
-            )
-        return gain_of_nearest(
-            ctx,
-            lambda g, d: lam * np.log(np.maximum(g, 1).astype(np.float64)) - d,
-            _gains_of(params),
-        )
+    term = ctx.rules.ig.term
     return choose_by_gain(
-        ctx, params, lambda gains, d_m: _utility(ctx, params.lambda_m, gains, d_m)
+        ctx, params, lambda gains, d_m: ig_utility(params.lambda_m, term, gains, d_m)
     )
 
 
-def _gains_of(
-    params: InformationGainParams,
-) -> Callable[[PlanningContext, Any, NDArray[np.int64]], NDArray[np.int64]]:
-    """Return the gains of candidates under ``params`` (nearest candidates, any search)."""
+@register_variant("ig", candidates="nearest")
+def information_gain_of_nearest(
+    ctx: PlanningContext, params: InformationGainParams
+) -> Decision | None:
+    """Information gain over the public code's nearest candidates: ``(lambda / s * ln G' - D) s``.
 
-    def gains(ctx: PlanningContext, res: Any, cands: NDArray[np.int64]) -> NDArray[np.int64]:
-        proto = ctx.config.protocol
-        if (
-            proto.ig_gain_at == "goal"
-            and params.gain == "true"
-            and proto.mapping == "ray_traversal"
-        ):
-            return ray_gains_at(ctx, cands)
-        view = local_view(ctx)  # (nearest_candidates detached a Dijkstra result from it)
-        return gains_along_paths(ctx, view, res, cands, params, _footprints(ctx, params))
+    ``ln G'`` IG's rule's term of the gain (``ln(1 + G)`` under the public code's score),
+    ``D`` the public code's distance (steps plus one), ``s`` the cell size
+    (:mod:`~darepro.sim.planners.nearest_candidates`).
+    """
+    lam = params.lambda_m / ctx.frame.cell_size
+    term = ctx.rules.ig.term
+    return gain_of_nearest(ctx, params, lambda g, d: ig_utility(lam, term, g, d))
 
-    return gains
+
+def ig_utility(
+    lam: float,
+    term: Callable[[NDArray[np.int64]], NDArray[np.float64]],
+    gains: NDArray[np.int64],
+    d: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """IG's score ``lambda * term(G) - d`` (in the units of ``lambda`` and ``d``)."""
+    return np.asarray(lam * term(gains) - d, dtype=np.float64)
+
+
+def gain_of_nearest(
+    ctx: PlanningContext, params: InformationGainParams, utility: Utility
+) -> Decision | None:
+    """Score the public code's nearest candidates by ``utility(G, D) * s`` (IG, IG-sqrt)."""
+    res, cands, length = nearest_candidates(ctx)
+    if len(cands) == 0:
+        return None
+    gains = gains_along_paths(ctx, res, cands, params)
+    scores = utility(gains, length + 1.0) * ctx.frame.cell_size
+    return choose(ctx, res, cands, scores, {"candidates": float(len(cands))})
 
 
 Utility = Callable[[NDArray[np.int64], NDArray[np.float64]], NDArray[np.float64]]
@@ -171,13 +176,12 @@ def choose_by_gain(
     frame = ctx.frame
     width = frame.shape[1]
     s = frame.cell_size
-    cache = _footprints(ctx, params)
     goals, d = view.candidates, view.candidate_d
     # (the candidates are in settle order, so the nearest is among them only as the first)
     if view.nearest_is_global and not (len(goals) and goals[0] == view.nearest):
         goals = np.concatenate([[view.nearest], goals])
         d = view.search.length(goals)
-    gains = gains_along_paths(ctx, view, view.search, goals, params, cache)
+    gains = gains_along_paths(ctx, view.search, goals, params, view)
     scores = utility(gains, d * s)
     nearest_global = view.nearest if view.nearest_is_global else -1
     first = _preferred(goals, scores, nearest_global)
@@ -186,7 +190,7 @@ def choose_by_gain(
         best_local = first if first >= 0 else None
         res = ctx.search_from_robot(stop_after=1)
         nearest = int(res.targets_found[0])
-        g_n = gains_along_paths(ctx, view, res, np.array([nearest]), params, cache)[0]
+        g_n = gains_along_paths(ctx, res, np.array([nearest]), params, view)[0]
         d_n = float(res.length(nearest))
         score_n = float(utility(np.array([g_n]), np.array([d_n * s]))[0])
         if best_local is None or score_n >= scores[best_local]:
@@ -215,31 +219,15 @@ def choose_by_gain(
     )
 
 
-def _utility(
-    ctx: PlanningContext, lam: float, gains: NDArray[np.int64], d_m: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """``lambda ln max(G, 1) - d`` (the paper protocol) or ``lambda ln(1 + G) - d``."""
-    if ctx.config.protocol.ig_score == "log1p":
-        return np.asarray(lam * np.log1p(gains) - d_m, dtype=np.float64)
-    return np.asarray(lam * np.log(np.maximum(gains, 1)) - d_m, dtype=np.float64)
-
-
-def _preference(
-    goals: NDArray[np.int64], scores: NDArray[np.float64], nearest: int | None
-) -> NDArray[np.int64]:
-    """Candidate indices, best first: highest score, then the nearest frontier, then order."""
-    is_nearest = (goals == nearest) if nearest is not None else np.zeros(len(goals), bool)
-    return np.lexsort((np.arange(len(goals)), ~is_nearest, -scores))
-
-
 @numba.njit(cache=True)
 def _preferred(
     goals: NDArray[np.int64], scores: NDArray[np.float64], nearest: int
 ) -> int:  # pragma: no cover - compiled
-    """Return :func:`_preference`'s first index (``nearest = -1``: none); -1 if no candidate.
+    """Return the index of the preferred candidate; -1 if there is none.
 
-    One pass instead of a sort: a later candidate wins on a higher score (NaN lowest), or
-    on an equal score when it is the nearest frontier and the one before is not.
+    The highest score (NaN lowest), then the nearest frontier (flat index ``nearest``, -1:
+    none), then the first: a later candidate wins on a higher score, or on an equal score
+    when it is the nearest frontier and the one before is not.
     """
     if goals.shape[0] == 0:
         return -1
@@ -255,7 +243,7 @@ def _preferred(
 def _decision(
     ctx: PlanningContext,
     view: LocalView,
-    res: SearchResult,
+    res: SearchTree,
     goal: int,
     score: float,
     gain: int,
@@ -278,16 +266,18 @@ def _decision(
     )
 
 
-def _footprints(ctx: PlanningContext, params: InformationGainParams) -> FootprintCache:
-    rays = params.gain_rays if params.gain == "naive" else ctx.config.sensor.n_rays
+def footprints(ctx: PlanningContext, params: InformationGainParams) -> FootprintCache:
+    """Return the episode's footprint cache of ``params``'s estimator (made at the first call)."""
+    sensor = ctx.services.sensor
+    rays = params.gain_rays if params.gain == "naive" else sensor.n_rays
     key = f"ig_footprints_{params.gain}_{rays}"
     cache = ctx.services.cache.get(key)
     if cache is None:
-        sensor = SensorConfig(n_rays=rays, max_range_m=ctx.config.sensor.max_range_m)
-        cache = FootprintCache(ctx.services.world, ctx.frame, ctx.services.theta0, sensor)
+        would_be = SensorConfig(n_rays=rays, max_range_m=sensor.max_range_m)
+        cache = FootprintCache(ctx.services.world, ctx.frame, ctx.services.theta0, would_be)
         if 2 * cache.radius + 1 > 64:
             raise ConfigError(
-                f"sensor.max_range_m: {sensor.max_range_m} m is {cache.radius} cells at "
+                f"sensor.max_range_m: {would_be.max_range_m} m is {cache.radius} cells at "
                 f"{ctx.frame.cell_size} m cells; the gain estimator supports at most 31"
             )
         ctx.services.cache[key] = cache
@@ -296,61 +286,42 @@ def _footprints(ctx: PlanningContext, params: InformationGainParams) -> Footprin
 
 def gains_along_paths(
     ctx: PlanningContext,
-    view: LocalView,
-    res: SearchResult,
+    res: SearchTree,
     goals: NDArray[np.int64],
     params: InformationGainParams,
-    cache: FootprintCache,
+    view: LocalView | None = None,
 ) -> NDArray[np.int64]:
     """Return the gain (cells) of the path from the robot to each goal in ``res``.
+
+    Where the gain is measured is IG's rule's (:class:`~darepro.sim.rules.planning.IgRule`):
+    every scan along the path (the paper protocol) or one at the goal; under the public
+    code's ray-traversal mapping with the gain at the goal, the true gain is the count of
+    cells one thin-ray scan would change (:func:`ray_gains_at`).
 
     Parameters
     ----------
     ctx : PlanningContext
-    view : LocalView
-        Supplies the predicted window for the naive estimator.
-    res : SearchResult
+    res : SearchTree
         The search whose predecessors define the paths.
     goals : ndarray of shape (K,), int64
         Settled flat indices.
     params : InformationGainParams
-    cache : FootprintCache
+    view : LocalView, optional
+        Supplies the predicted window for the naive estimator (made here if not given).
 
     """
+    rule = ctx.rules.ig
+    if params.gain == "true" and rule.counts_changes:
+        return ray_gains_at(ctx, goals)
+    if view is None:
+        view = local_view(ctx)  # (a kept search: res stays valid)
+    cache = footprints(ctx, params)
     m = ctx.robot_map
     h, w = m.shape
-    p = cache.radius
-    at_goal = ctx.config.protocol.ig_gain_at == "goal"
-    if at_goal and params.gain == "true" and ctx.config.protocol.mapping == "ray_traversal":
-        return ray_gains_at(ctx, goals)
-    if at_goal:
-        # One scan at the goal only: every goal is its own branch below the source.
-        k = len(goals)
-        tree = tree_region(
-            np.concatenate([[res.source], goals]).astype(np.int64),
-            np.concatenate([[-1], np.zeros(k, np.int64)]).astype(np.int64),
-            np.concatenate([[False], np.ones(k, np.bool_)]),
-            np.arange(1, k + 1, dtype=np.int64),
-            np.concatenate([[0], np.ones(k, np.int64)]).astype(np.int64),
-            params.path_stride,
-            p,
-            (h, w),
-        )
-    else:
-        index = ctx.services.cache.get("ig_tree_index")
-        if index is None:
-            index = ctx.services.cache["ig_tree_index"] = np.full(h * w, -1, dtype=np.int64)
-        tree = tree_in_region(
-            res.pred,
-            res.n_orth,
-            res.n_diag,
-            res.source,
-            goals,
-            params.path_stride,
-            p,
-            (h, w),
-            index,
-        )
+    index = ctx.services.cache.get("ig_tree_index")
+    if index is None:
+        index = ctx.services.cache["ig_tree_index"] = np.full(h * w, -1, dtype=np.int64)
+    tree = rule.tree(res, goals, params.path_stride, cache.radius, (h, w), index)
     # Rays from the nodes stay within p cells of them: the region is all they read.
     unknown, occ = region_layers(m.grid, view.predicted_grid, view.window.bounds, tree.box)
     fp_row = np.zeros(len(tree.nodes), dtype=np.int64)  # (the rows of unused nodes are not read)
@@ -386,7 +357,8 @@ def ray_gains_at(ctx: PlanningContext, goals: NDArray[np.int64]) -> NDArray[np.i
     from darepro.sim.ray_mapping import RayPatch, count_changes, patch_half, ray_patch
 
     sensor = ctx.services.rays
-    assert sensor is not None, "ray-traversal mapping builds the episode's ray sensor"
+    if sensor is None:  # IgRule.counts_changes is set only under ray-traversal mapping
+        raise ValueError("the ray-traversal gain needs the episode's thin-ray lidar")
     store = ctx.services.cache.setdefault("ig_ray_patches", {})
     w = ctx.frame.shape[1]
     grid = ctx.robot_map.grid

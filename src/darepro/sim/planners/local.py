@@ -23,9 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from darepro.grid import FREE, SQRT2
-from darepro.sim.paths import SearchResult
+from darepro.sim.paths import SearchTree
 from darepro.sim.planners.base import Decision, PlanningContext
-from darepro.sim.predictions import Window, local_window, predict, window_half_cells
+from darepro.sim.predictions import Window
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,7 +40,7 @@ class LocalView:
         The robot's map over the window, completed by the predictor.
     predicted : ndarray of shape window.shape, bool
         Cells that were predicted (unknown to the robot).
-    search : SearchResult
+    search : SearchTree
         Robot search over known free cells inside the search region; every frontier of
         the window reachable inside the region is settled.
     nearest : int or None
@@ -59,7 +59,7 @@ class LocalView:
     window: Window
     predicted_grid: NDArray[np.uint8]
     predicted: NDArray[np.bool_]
-    search: SearchResult
+    search: SearchTree
     nearest: int | None
     nearest_is_global: bool
     candidates: NDArray[np.int64]
@@ -73,16 +73,11 @@ class LocalView:
 
 def local_view(ctx: PlanningContext) -> LocalView:
     """Predict the window around the robot and search the robot's paths to its frontiers."""
-    cfg = ctx.config
     m = ctx.robot_map
     h, w = m.shape
-    cell = ctx.frame.cell_size
-    half = window_half_cells(cfg.prediction.window_m, cell)
-    win = local_window(ctx.robot, m.shape, half)
-    reg = local_window(ctx.robot, m.shape, half + int(math.ceil(cfg.path.local_margin_m / cell)))
-    pgrid, predicted = predict(
-        m.grid, ctx.services.prediction_world.not_predicted_free, win, cfg.prediction.c_p_cells
-    )
+    win = ctx.local_window()
+    reg = ctx.local_window(ctx.services.search_margin)
+    pgrid, predicted = ctx.services.predictor.predict(m.grid, win)
     window_frontier = ctx.frontier[win.slices()]
     n_window = int(np.count_nonzero(window_frontier))  # (a full-grid sum: 10x the time)
     if n_window:

@@ -39,9 +39,9 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from darepro.config import spec
-from darepro.sim.planners import register_planner
+from darepro.sim.planners import register_planner, register_variant
 from darepro.sim.planners.base import Decision, PlanningContext
-from darepro.sim.predictions import local_window, window_half_cells
+from darepro.sim.planners.nearest_candidates import nearest_candidates
 
 EXACT_UP_TO = 12
 """Up to this many clusters the open tour is exact (Held-Karp, ``2^n n^2`` steps)."""
@@ -86,6 +86,7 @@ class TspParams:
     marker="D",
     uses_predictions=False,
     path_params=(("", "solver"),),
+    rules=("candidates",),
 )
 def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     """Frontier tour: go to the first frontier of the shortest open tour through all clusters.
@@ -102,17 +103,13 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     Termination
         Returns None when no frontier is reachable through known free cells.
     Public code
-        With ``protocol.candidates = "nearest"``, the authors' public code's tour
-        (:func:`tour_of_nearest`).
+        Under the public code's candidates rule (``protocol.candidates = "nearest"``), its
+        tour (:func:`tour_of_nearest`).
     """
-    if ctx.config.protocol.candidates == "nearest":
-        return tour_of_nearest(ctx)
     h, w = ctx.frame.shape
     frontier = ctx.robot_map.frontier
     cell = ctx.frame.cell_size
-    half = window_half_cells(ctx.config.prediction.window_m, cell)
-    margin = int(math.ceil(ctx.config.path.local_margin_m / cell))
-    win = local_window(ctx.robot, (h, w), half + margin)
+    win = ctx.local_window(ctx.services.search_margin)
     box = frontier[win.slices()]
     seg_box, n_segments = ndimage.label(box, structure=np.ones((3, 3), dtype=np.int64))
     segments = np.zeros((h, w), dtype=np.int64)
@@ -175,7 +172,8 @@ def frontier_tour(ctx: PlanningContext, params: TspParams) -> Decision | None:
     )
 
 
-def tour_of_nearest(ctx: PlanningContext) -> Decision | None:
+@register_variant("tsp", candidates="nearest")
+def tour_of_nearest(ctx: PlanningContext, params: TspParams) -> Decision | None:
     """Go to the first candidate of a Christofides tour, as the public code's frontier tour.
 
     Candidates
@@ -197,8 +195,6 @@ def tour_of_nearest(ctx: PlanningContext) -> Decision | None:
         records it (the decision's ``event``).
     """
     import networkx as nx
-
-    from darepro.sim.planners.nearest_candidates import nearest_candidates
 
     res, cands, length = nearest_candidates(ctx)
     if len(cands) == 0:
