@@ -11,6 +11,7 @@ hooks:
   - docs/hooks.py
 exclude_docs: |
   hooks.py
+  generate.py
   rerun_screenshot.py
 
 theme:
@@ -24,6 +25,7 @@ nav:
   - Home: index.md
   - User guide:
       - The simulator: simulator.md
+      - Configuration reference: configuration.md
       - Planners: planners.md
       - Maps and floor plans: maps.md
       - Recordings: recordings.md

@@ -39,6 +39,7 @@ def spec(
     choices: tuple[str, ...] | None = None,
     rule: str = "",
     public: Any = _SAME,
+    allowed: str = "",
 ) -> dict[str, Any]:
     """Metadata of one config field: its documentation, unit and valid range.
 
@@ -48,6 +49,8 @@ def spec(
     """
     meta = {"doc": doc, "unit": unit, "ge": ge, "gt": gt, "le": le, "lt": lt, "choices": choices}
     meta["rule"] = rule
+    if allowed:
+        meta["allowed"] = allowed  # the valid values, in words, where a range says less
     if public is not _SAME:
         meta["public"] = public
     return meta
@@ -224,6 +227,7 @@ class ProtocolConfig:
             unit="neighbours",
             ge=4,
             le=8,
+            allowed="4 or 8",
             rule="search",
             public=4,
         ),
@@ -359,7 +363,11 @@ class ProtocolConfig:
     starts_seed: int = field(
         default=0,
         metadata=spec(
-            "seed of uniform start locations", ge=0, le=2**63 - 1, rule="starts", public=42
+            "seed of the uniform and the public start locations",
+            ge=0,
+            le=2**63 - 1,
+            rule="starts",
+            public=42,
         ),
     )
 
@@ -755,3 +763,76 @@ def apply_sets(config: EpisodeConfig, sets: list[str]) -> EpisodeConfig:
             node = nxt
         node[parts[-1]] = value
     return from_mapping(EpisodeConfig, data, "config (--set)")
+
+
+# --------------------------------------------------------------------------------------
+# The configuration reference (docs/configuration.md is made from these)
+
+
+def reference_table(cls: type, prefix: str = "") -> str:
+    """Return a Markdown table of a config dataclass's keys, from their field metadata.
+
+    One row per key (nested sections are their own tables): the dotted key, its type, its
+    default (the paper protocol's), the values allowed (choices or range, with the unit),
+    the protocol rule it belongs to (:data:`darepro.sim.rules.RULES`), its value under the
+    public code's protocol where that differs, and its documentation.
+
+    >>> print(reference_table(SensorConfig, "sensor").splitlines()[2])  # doctest: +ELLIPSIS
+    | `sensor.n_rays` | int | `720` | 8 to 100000 | `rays` | `360` | rays (beams) evenly ... |
+    """
+    hints = typing.get_type_hints(cls)
+    lines = [
+        "| key | type | default | allowed | rule | public code | what it is |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            continue
+        meta = f.metadata
+        rule = f"`{meta['rule']}`" if meta.get("rule") else ""
+        public = f"`{_plain(meta['public'])}`" if "public" in meta else ""
+        doc = " ".join(str(meta.get("doc", "")).split())
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        lines.append(
+            f"| `{key}` | {_type_name(hint)} | `{_plain(field_default(f))}` "
+            f"| {_allowed(meta)} | {rule} | {public} | {doc} |"
+        )
+    return "\n".join(lines)
+
+
+def _type_name(hint: Any) -> str:
+    return getattr(hint, "__name__", None) or str(hint).replace("typing.", "")
+
+
+def _plain(value: Any) -> str:
+    plain = to_mapping(value)
+    return "null" if plain is None else str(plain)
+
+
+def _allowed(meta: Mapping[str, Any]) -> str:
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    if meta.get("choices"):
+        return ", ".join(f"`{c}`" for c in meta["choices"])
+    if meta.get("allowed"):
+        return f"{meta['allowed']}{unit}"
+    ge, gt, le, lt = (meta.get(k) for k in ("ge", "gt", "le", "lt"))
+    if ge is not None and le is not None:
+        return f"{_number(ge)} to {_number(le)}{unit}"
+    parts = [
+        f">= {_number(ge)}" if ge is not None else "",
+        f"> {_number(gt)}" if gt is not None else "",
+    ]
+    parts += [
+        f"<= {_number(le)}" if le is not None else "",
+        f"< {_number(lt)}" if lt is not None else "",
+    ]
+    return (" and ".join(p for p in parts if p) + unit).strip() or "any"
+
+
+def _number(v: float) -> str:
+    if v == 2**63 - 1:
+        return "2^63 - 1"
+    if isinstance(v, int) and v >= 2**16 and v & (v - 1) == 0:
+        return f"2^{v.bit_length() - 1}"
+    return f"{v:g}" if isinstance(v, float) else str(v)

@@ -353,7 +353,7 @@ def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".")
     """
     from darepro.analysis.user_experiment import episode_sets
     from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
-    from darepro.sim.planners import resolve_planner_config
+    from darepro.sim.setup import Setup
     from darepro.world.raster import RasterOptions
 
     for label, entry in section["maps"].items():
@@ -383,7 +383,7 @@ def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".")
         cfg = EpisodeConfig(planner=PlannerConfig(name=p["name"]))
         try:
             cfg = apply_sets(cfg, episode_sets(section, label))
-            resolve_planner_config(cfg, where)
+            Setup(cfg, where)  # the planner, its parameters and the protocol's rules
         except DareproError as exc:
             text = str(exc).replace("config (--set)", f"{where} with user_experiment.settings")
             raise ConfigError(text if text.startswith(where) else f"{where}: {text}") from None

@@ -1,6 +1,7 @@
 """The protocol ablation: what each difference of the authors' public code does to d_T.
 
-Ten *switches* (:data:`SWITCHES`) take darepro's simulator from the paper protocol to the
+Ten *switches* (:data:`SWITCHES`, made from the rules' registry
+:mod:`darepro.sim.rules.registry`) take darepro's simulator from the paper protocol to the
 protocol of the authors' public re-implementation (``protocols/public_code.yaml``, which
 drives the robot as that program does, step for step: ``darepro conformance``). The
 ablation runs NF, DA and IG over the start locations for
@@ -11,10 +12,10 @@ ablation runs NF, DA and IG over the start locations for
 
 Darepro's unobservable-cell guard stays on unless both the mapping and the frontier switch
 are (:data:`UNOBSERVABLE_OFF_WITH`). A switch that cannot change a planner's episodes is not
-run for it: the IG switch (score
-form, gain location, lambda, gain estimator) for NF and DA, the candidates for NF, and the
-prediction extent for NF while its paths use the known map only (NF reads predictions
-through its paths alone).
+run for it: a switch of a planner-specific rule for the planners that do not read it (the
+IG switch, score form, gain location, lambda and gain estimator, for NF and DA; the
+candidates for NF), and the prediction extent for NF while its paths use the known map only
+(NF reads predictions through its paths alone).
 Those rows reuse the episodes of the same effective protocol (:func:`signature`).
 
 The table (:func:`ablation_table`) has, per row and planner, d_T mean (sample std), the
@@ -42,13 +43,18 @@ from darepro.analysis.table_text import FEW_STARTS, few_starts_note
 from darepro.errors import DareproError
 from darepro.experiments import DA, IG, NF, PAPER_METHODS
 from darepro.sim.planners import get_planner
+from darepro.sim.rules.registry import RULES, follower_settings, rules_of_switch
+from darepro.sim.rules.registry import SWITCHES as RULE_SWITCHES
+from darepro.sim.rules.registry import Switch as RuleSwitch
 
 PLANNERS = PAPER_METHODS
 
 
 @dataclass(frozen=True)
 class Switch:
-    """One difference between the paper protocol and the public code's.
+    """One difference between the paper protocol and the public code's (an ablation switch).
+
+    Made from the rules' registry (:data:`darepro.sim.rules.SWITCHES`), never written here.
 
     Attributes
     ----------
@@ -57,9 +63,15 @@ class Switch:
     label : str
         What it does, for tables and figures.
     paper, public : mapping of str to value
-        Dotted config keys (``darepro episode --set``) and their values in each protocol.
-    only : tuple of str or None
-        Planners it can affect (None: all).
+        Dotted config keys (``darepro episode --set``) and their values in each protocol:
+        the keys of the rules it turns whose values differ, and the parameters of the
+        planners that read them.
+    rules : tuple of str
+        The rules it turns.
+    planner_rules : frozenset of str
+        Those of its rules that only the planners declaring them read
+        (:attr:`~darepro.sim.planners.PlannerSpec.rules`); empty when it can change every
+        planner's episodes.
 
     """
 
@@ -67,92 +79,39 @@ class Switch:
     label: str
     paper: Mapping[str, Any]
     public: Mapping[str, Any]
-    only: tuple[str, ...] | None = None
+    rules: tuple[str, ...]
+    planner_rules: frozenset[str] = frozenset()
+
+    def affects(self, planner: str) -> bool:
+        """Whether the switch can change ``planner``'s episodes (its rules are read by it)."""
+        if not self.planner_rules:
+            return True
+        return bool(self.planner_rules & set(get_planner(planner).rules))
 
 
-SWITCHES: tuple[Switch, ...] = (
-    Switch(
-        "rays",
-        "360 rays at fixed angles instead of 720 seeded",
-        {"sensor.n_rays": 720, "sensor.angles": "seeded"},
-        {"sensor.n_rays": 360, "sensor.angles": "fixed"},
-    ),
-    Switch(
-        "mapping",
-        "ray-traversal mapping",
-        {"protocol.mapping": "certified"},
-        {"protocol.mapping": "ray_traversal"},
-    ),
-    Switch(
-        "walls",
-        "its frame and walls as lines of cells",
-        {"protocol.walls": "touch", "grid.margin_m": 1.0},
-        {"protocol.walls": "line", "grid.margin_m": 10.0},
-    ),
-    Switch(
-        "motion",
-        "4-connected BFS, its ties, line of sight",
-        {"protocol.connectivity": 8, "protocol.motion": "cells", "protocol.ties": "wall_penalty"},
-        {"protocol.connectivity": 4, "protocol.motion": "line_of_sight", "protocol.ties": "public"},
-    ),
-    Switch(
-        "paths",
-        "paths through the predicted map",
-        {"protocol.path_map": "known"},
-        {"protocol.path_map": "predicted"},
-    ),
-    Switch(
-        "extent",
-        "every unknown cell predicted",
-        {"protocol.prediction_extent": "window"},
-        {"protocol.prediction_extent": "all"},
-    ),
-    Switch(
-        "frontiers",
-        "4-adjacent decimated frontiers, unreachable ones forgotten",
-        {"protocol.frontiers": "adjacent8", "protocol.unreachable_frontiers": "keep"},
-        {"protocol.frontiers": "adjacent4_decimated", "protocol.unreachable_frontiers": "forget"},
-    ),
-    Switch(
-        "candidates",
-        "DA, IG: the 500 nearest frontiers, R by any path",
-        {"protocol.candidates": "window"},
-        {"protocol.candidates": "nearest"},
-        only=(DA, IG),
-    ),
-    Switch(
-        "ig",
-        "IG: lambda ln(1+G) at the goal, true gain, lambda 0.75 m",
-        {
-            "protocol.ig_score": "log_max1",
-            "protocol.ig_gain_at": "path",
-            "planner.params.lambda_m": 4.0,
-            "planner.params.gain": "naive",
-        },
-        {
-            "protocol.ig_score": "log1p",
-            "protocol.ig_gain_at": "goal",
-            "planner.params.lambda_m": 0.75,
-            "planner.params.gain": "true",
-        },
-        only=(IG,),
-    ),
-    Switch(
-        "starts",
-        "its seed-42 starts",
-        {"protocol.starts": "farthest_point", "protocol.starts_seed": 0},
-        {"protocol.starts": "public", "protocol.starts_seed": 42},
-    ),
-)
+def _switch(s: RuleSwitch) -> Switch:
+    paper: dict[str, Any] = {}
+    public: dict[str, Any] = {}
+    for r in rules_of_switch(s):
+        a, b = r.paper(), r.public()
+        for k in r.keys:
+            if a[k] != b[k]:
+                paper[k], public[k] = a[k], b[k]
+        for k, (pa, pb) in r.planner_params.items():
+            paper[k], public[k] = pa, pb
+    specific = frozenset(r.name for r in rules_of_switch(s) if r.planner_specific)
+    return Switch(s.name, s.label, paper, public, s.rules, specific)
+
+
+SWITCHES: tuple[Switch, ...] = tuple(_switch(s) for s in RULE_SWITCHES)
 KEYS = tuple(s.key for s in SWITCHES)
-UNOBSERVABLE_OFF_WITH = frozenset({"mapping", "frontiers"})
+UNOBSERVABLE_OFF_WITH = frozenset(next(r.follows for r in RULES if r.follows))
 """Darepro's unobservable-cell guard (``protocol.unobservable = "mark"``) keeps an episode
 finite wherever some cell can never be observed; the public code has no such guard and
-needs none with both its mapping and its frontier rule (its ray traversal observes what
-its 4-adjacent frontiers wait for), but either rule alone with darepro's other can leave a
-frontier for ever (certified mapping never frees a cell touching a wall; ray traversal
-leaves cells that only touch free space at a corner unknown, which 8-adjacent frontiers
-count). So the guard is off exactly in the rows with both switches on."""
+needs none with both its mapping and its frontier rule, but either rule alone with
+darepro's other can leave a frontier for ever (the rules' registry requires both for the
+guard to be off: :data:`darepro.sim.rules.REQUIREMENTS`). So the guard is off exactly in
+the rows with both switches on (:func:`~darepro.sim.rules.registry.follower_settings`)."""
 BY_KEY = {s.key: s for s in SWITCHES}
 
 
@@ -198,7 +157,7 @@ def row_by_name(name: str) -> Row:
 
 def effective(on: Iterable[str], planner: str) -> frozenset[str]:
     """Return the switches of ``on`` that can change ``planner``'s episodes (module doc)."""
-    eff = {k for k in on if BY_KEY[k].only is None or planner in (BY_KEY[k].only or ())}
+    eff = {k for k in on if BY_KEY[k].affects(planner)}
     if not get_planner(planner).predicts() and "paths" not in eff:
         eff.discard("extent")  # the extent of the predictions changes only their readers
     return frozenset(eff)
@@ -222,18 +181,21 @@ def parse_signature(sig: str) -> frozenset[str]:
 
 
 def settings(on: Iterable[str], planner: str) -> list[str]:
-    """``--set KEY=VALUE`` assignments of a protocol for ``planner``, every switch explicit."""
+    """``--set KEY=VALUE`` assignments of a protocol for ``planner``, every switch explicit.
+
+    The unobservable guard follows the mapping and frontier switches (module docstring).
+    """
     on = frozenset(on)
     own = get_planner(planner).plain_params()
-    out = []
+    values: dict[str, Any] = {}
     for s in SWITCHES:
-        values = s.public if s.key in on else s.paper
-        for key, value in values.items():
-            if key.startswith("planner.params.") and key.split(".")[-1] not in own:
-                continue
-            out.append(f"{key}={json.dumps(value) if isinstance(value, str) else value}")
-    guard = "never" if on >= UNOBSERVABLE_OFF_WITH else "mark"
-    out.append(f"protocol.unobservable={json.dumps(guard)}")
+        values.update(s.public if s.key in on else s.paper)
+    values.update(follower_settings(on))
+    out = []
+    for key, value in values.items():
+        if key.startswith("planner.params.") and key.split(".")[-1] not in own:
+            continue
+        out.append(f"{key}={json.dumps(value) if isinstance(value, str) else value}")
     return out
 
 

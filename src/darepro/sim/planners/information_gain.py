@@ -35,6 +35,8 @@ class InformationGainParams:
             unit="m",
             ge=-1000.0,
             le=1000.0,
+            rule="ig",
+            public=0.75,
         ),
     )
     gain: str = field(
@@ -43,6 +45,8 @@ class InformationGainParams:
             "gain estimator: naive (unknown space does not occlude) or true (the real "
             "would-be scans)",
             choices=("naive", "true"),
+            rule="ig",
+            public="true",
         ),
     )
     path_stride: int = field(

@@ -167,14 +167,15 @@ def check_requirements(config: EpisodeConfig) -> None:
     for req in REQUIREMENTS:
         if value_at(config, req.key) != req.value:
             continue
-        for key, want in req.needs.items():
-            got = value_at(config, key)
-            if got != want:
-                raise ConfigError(
-                    f"config.{req.key}: {req.value!r} ({_rule(req.key)}) works only with "
-                    f"{key} {want!r} ({_rule(key)}): {req.why}; expected "
-                    f"{key.rsplit('.', 1)[-1]} {want}, got {got}"
-                )
+        wrong = {k: value_at(config, k) for k, v in req.needs.items() if value_at(config, k) != v}
+        if wrong:
+            needs = " and ".join(f"{k} {v!r} ({_rule(k)})" for k, v in req.needs.items())
+            got = " and ".join(str(v) for v in wrong.values())
+            expected = " and ".join(f"{k.rsplit('.', 1)[-1]} {req.needs[k]}" for k in wrong)
+            raise ConfigError(
+                f"config.{req.key}: {req.value!r} ({_rule(req.key)}) works only with {needs}: "
+                f"{req.why}; expected {expected}, got {got}"
+            )
 
 
 def value_at(config: EpisodeConfig, key: str) -> Any:

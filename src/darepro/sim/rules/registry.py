@@ -271,10 +271,8 @@ REQUIREMENTS: tuple[Requirement, ...] = (
         "protocol.unobservable",
         "never",
         {"protocol.mapping": "ray_traversal", "protocol.frontiers": "adjacent4_decimated"},
-        "without darepro's guard only the public code's mapping and frontier rules together "
-        "leave no frontier for ever (certified mapping never frees a cell that touches a wall; "
-        "ray traversal leaves unknown the cells that touch free space only at a corner, which "
-        "8-adjacent frontiers count)",
+        "without darepro's guard, either rule alone with darepro's other can leave a frontier "
+        "for ever (docs, Protocols)",
     ),
 )
 """Combinations of values that cannot work unless the keys they need have the given values;
@@ -317,7 +315,11 @@ def follower_settings(on: frozenset[str]) -> dict[str, Any]:
 
 
 def switch_table() -> str:
-    """Return the protocols page's table of the switches, as Markdown (from :data:`RULES`)."""
+    """Return the protocols page's table of the switches, as Markdown (from :data:`RULES`).
+
+    A rule's keys whose values the two protocols share (``waypoint_spacing_cells``,
+    ``frontier_min_distance_cells``) are left out.
+    """
     lines = [
         "| switch | rule | keys: paper -> public code | the public code's rule (module) |",
         "|---|---|---|---|",
@@ -325,9 +327,13 @@ def switch_table() -> str:
     for s in SWITCHES:
         for r in rules_of_switch(s):
             paper, public = r.paper(), r.public()
-            keys = [f"`{k}` {_md(paper[k])} -> {_md(public[k])}" for k in r.keys]
+            keys = [
+                f"`{k}` {_md(paper[k])} -> {_md(public[k])}"
+                for k in r.keys
+                if paper[k] != public[k]
+            ]
             keys += [
-                f"`{k}` {_md(a)} -> {_md(b)} (for a planner that has it)"
+                f"`{k}` {_md(a)} -> {_md(b)} (of a planner that has it)"
                 for k, (a, b) in r.planner_params.items()
             ]
             lines.append(
