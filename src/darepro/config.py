@@ -785,7 +785,7 @@ def reference_table(cls: type, prefix: str = "") -> str:
         "| key | type | default | allowed | rule | public code | what it is |",
         "|---|---|---|---|---|---|---|",
     ]
-    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+    for f in dataclasses.fields(cls):
         hint = hints[f.name]
         if dataclasses.is_dataclass(hint):
             continue

@@ -53,7 +53,7 @@ def configuration_page() -> str:
     parts = [HEADER + rules_table() + "\n", "\n## Top level\n\n" + reference_table(EpisodeConfig)]
     hints = typing.get_type_hints(EpisodeConfig)
     for f in dataclasses.fields(EpisodeConfig):
-        section = hints[f.name]
+        section: type = hints[f.name]
         if not dataclasses.is_dataclass(section) or f.name == "planner":
             continue
         doc = (section.__doc__ or "").strip().splitlines()[0]
