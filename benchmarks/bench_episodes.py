@@ -61,10 +61,10 @@ PROFILE_PARTS = (
         "planners/distance_advantage.py",
         "_branch_and_bound_kernel",
     ),
-    ("planning: IG tree of paths", "sim/gain.py", "tree_in_region"),
-    ("planning: IG naive footprints", "sim/gain.py", "_gather_naive"),
-    ("planning: IG true footprints", "sim/gain.py", "true"),
-    ("planning: IG union along the tree", "sim/gain.py", "_tree_gain_kernel"),
+    ("planning: IG tree of paths", "sim/gain/tree.py", "tree_in_region"),
+    ("planning: IG naive footprints", "sim/gain/footprints.py", "_gather_naive"),
+    ("planning: IG true footprints", "sim/gain/footprints.py", "true_rows"),
+    ("planning: IG union along the tree", "sim/gain/tree.py", "_tree_gain_kernel"),
     ("planning: decision check", "planners/base.py", "check_decision"),
 )
 

@@ -12,7 +12,6 @@ from darepro.grid import UNKNOWN
 from darepro.sim.episode import Episode, run_episode
 from darepro.sim.gain import (
     FootprintCache,
-    _change_sums,
     bits_of_patch,
     naive_footprint,
     occluders_of,
@@ -24,6 +23,7 @@ from darepro.sim.gain import (
     tree_of_paths,
     true_footprint,
 )
+from darepro.sim.gain.footprints import _change_sums
 from darepro.sim.paths import PathSearch, clearance, wall_penalty
 from darepro.sim.planners.information_gain import (
     InformationGainParams,
@@ -93,7 +93,7 @@ def test_ray_trie_casts_exactly_the_plain_traversal(seed):
 
 @pytest.mark.parametrize(("n_rays", "rng_cells", "p"), [(360, 18.0, 19), (97, 7.5, 9), (8, 3.0, 4)])
 def test_casting_along_the_ray_trie_equals_walking_every_ray(n_rays, rng_cells, p):
-    from darepro.sim.gain import _cast_trie, _union, _walk_all
+    from darepro.sim.gain.ray_table import cast_trie, union_rays, walk_all
 
     rng = np.random.default_rng(n_rays)
     t = ray_table(n_rays, float(rng.uniform(0, 2 * math.pi)), rng_cells, p)
@@ -111,11 +111,11 @@ def test_casting_along_the_ray_trie_equals_walking_every_ray(n_rays, rng_cells, 
             occ = occ_full[or0 : min(h, r + p + 1), oc0 : min(w, c + p + 1)]
             want_stops = np.zeros(n_rays, np.uint8)
             want = np.zeros(2 * p + 1, np.uint64)
-            _walk_all(occ, or0, oc0, h, w, r, c, t.dr, t.dc, t.length, want_stops)
-            _union(t.prefix, t.row_lo, t.row_hi, want_stops, want)
+            walk_all(occ, or0, oc0, h, w, r, c, t.dr, t.dc, t.length, want_stops)
+            union_rays(t.prefix, t.row_lo, t.row_hi, want_stops, want)
             stops = np.full(n_rays, 255, np.uint8)
             got = np.full(2 * p + 1, 7, np.uint64)
-            _cast_trie(occ, or0, oc0, h, w, r, c, p, t.trie, t.length, stops, got)
+            cast_trie(occ, or0, oc0, h, w, r, c, p, t.trie, t.length, stops, got)
             assert np.array_equal(stops, want_stops)
             assert np.array_equal(got, want)
 
@@ -324,7 +324,7 @@ def test_compiled_row_packing_equals_numpy_packbits(cols):
 
 
 def test_children_lists_are_numpy_s_stable_sort_of_the_parents():
-    from darepro.sim.gain import _children
+    from darepro.sim.gain.tree import _children
 
     rng = np.random.default_rng(5)
     for m in (1, 2, 3, 50, 400):

@@ -147,7 +147,7 @@ def _checked(
             if first is not None:
                 # the decision's own contract first: a path of NaNs is not "not deterministic"
                 check_decision(first, ctx, name)
-            again = plan(dataclasses.replace(ctx, _cache={}))
+            again = plan(ctx.fresh())
         except PlannerContractError as exc:  # the guard's or the check's: name the map too
             raise PlannerContractError(f"{where}: {_what(exc)}") from None
         if (first is None) != (again is None) or (

@@ -315,8 +315,8 @@ def _offsets(lengths: ArrayLike) -> pa.Array:
 def _strips(points: NDArray[np.float32], lengths: ArrayLike) -> pa.Array:
     """Line strips for ``LineStrips2D.columns``: ``points`` (N, 2) cut into runs of ``lengths``.
 
-    Built directly in Rerun's Arrow layout, which it then uses as is (a list of strips
-    converted one by one costs about 8 µs a strip).
+    Built directly in Rerun's Arrow layout, which it then uses as is (no per-strip
+    conversion).
     """
     inner = rr.components.Position2DBatch(points).as_arrow_array()
     dtype = rr.components.LineStrip2DBatch._ARROW_DATATYPE

@@ -8,9 +8,7 @@ index of the robot's path search, which every episode uses.
 
 from __future__ import annotations
 
-import os
 import sys
-from typing import Any
 
 NOTICE = (
     "darepro: compiling the simulator's numba kernels (once after an install; later runs "
@@ -21,17 +19,12 @@ NOTICE = (
 def first_compile() -> bool:
     """Whether the kernels have not been compiled and cached yet.
 
-    Reads numba's cache index path of the path-search kernel, which is not public API: with
-    a numba that lays its cache out otherwise the answer is False, and nothing is printed.
+    Asks the path search (:func:`darepro.sim.paths.kernels_cached`), whose kernel every
+    episode uses; where that cannot tell, the answer is False, and nothing is printed.
     """
-    try:
-        from darepro.sim import paths
+    from darepro.sim.paths import kernels_cached
 
-        kernel: Any = paths._dijkstra_kernel
-        index = kernel._cache._cache_file._index_path
-    except (ImportError, AttributeError):
-        return False
-    return not os.path.exists(index)
+    return not kernels_cached()
 
 
 def say_if_compiling() -> bool:

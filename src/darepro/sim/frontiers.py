@@ -174,9 +174,7 @@ def update_frontiers(
     """
     r0, r1, c0, c1 = box
     if rule == "adjacent8":
-        # Compiled: the NumPy version below (a full frontier_mask of the grown box) took
-        # about 35 us for a scan's box, most of it NumPy's per-call overhead.
-        return int(_update_adjacent8(frontier, grid, unobservable, r0, r1, c0, c1))
+        return int(update_adjacent8(frontier, grid, unobservable, r0, r1, c0, c1))
     if raw is None:
         raise ValueError("the adjacent4_decimated rule needs its raw frontier layer")
     return int(_update_adjacent4_decimated(frontier, raw, grid, unobservable, r0, r1, c0, c1))
@@ -230,7 +228,7 @@ def _update_adjacent4_decimated(
 
 
 @numba.njit(cache=True)
-def _update_adjacent8(
+def update_adjacent8(
     frontier: NDArray[np.bool_],
     grid: NDArray[np.uint8],
     unobservable: NDArray[np.bool_],
@@ -240,6 +238,9 @@ def _update_adjacent8(
     c1: int,
 ) -> int:  # pragma: no cover - compiled
     """Recompute the ``adjacent8`` frontier over the box grown by one; return the change.
+
+    The compiled kernel of :func:`update_frontiers`, public for the robot map's one-pass
+    scan update (:mod:`darepro.sim.robot_map`).
 
     The 8-neighbourhood test is separable: a cell's 3 x 3 block holds an observable unknown
     cell when one of the three rows' 1 x 3 runs does (the cell itself, being free, is never

@@ -115,7 +115,7 @@ def scan(
     hit_xy = np.full((n, 2), np.nan, dtype=np.float64)
     hit = np.zeros(n, dtype=np.bool_)
     bx, by, cx, cy = beam_directions(n, float(theta0))
-    _scan_kernel(
+    scan_kernel(
         index.segments,
         cand,
         o[0],
@@ -155,7 +155,7 @@ def beam_directions(
 
 
 @numba.njit(cache=True)
-def _scan_kernel(
+def scan_kernel(
     seg: NDArray[np.float64],
     cand: NDArray[np.int64],
     ox: float,
@@ -171,6 +171,13 @@ def _scan_kernel(
     hit_xy: NDArray[np.float64],
     hit: NDArray[np.bool_],
 ) -> None:  # pragma: no cover - compiled
+    """Fill ``ranges``, ``hit_xy`` and ``hit`` in place: the compiled loop of :func:`scan`.
+
+    Walls ``seg[cand]`` (rows ``x0, y0, x1, y1``, metres), the sensor at ``(ox, oy)``,
+    ``n`` beams from ``theta0`` with :func:`beam_directions`'s ``bx, by, cx, cy``; the
+    outputs come in as ``max_range``, NaN and False. Public for compiled callers that scan
+    many viewpoints at once (the true gain's footprints, :mod:`darepro.sim.gain`).
+    """
     delta = 2.0 * math.pi / n
     for q in range(cand.shape[0]):
         k = cand[q]

@@ -169,7 +169,7 @@ def footprint(scan: Scan, frame: GridFrame, known: NDArray[np.uint8] | None = No
     p = table.radius
     patch = np.zeros((2 * p + 1, 2 * p + 1), dtype=np.uint8)
     grid = known if known is not None else np.zeros((0, 0), dtype=np.uint8)
-    bad = _footprint_kernel(
+    bad = footprint_kernel(
         scan.ranges,
         scan.hit,
         scan.hit_xy,
@@ -240,12 +240,12 @@ def integrate(
     n = p.shape[0] * p.shape[1]
     free = np.empty((n, 2), dtype=np.int64)
     occ = np.empty((n, 2), dtype=np.int64)
-    n_free, n_occ = _integrate_kernel(grid, p, fp.row0, fp.col0, free, occ)
+    n_free, n_occ = integrate_kernel(grid, p, fp.row0, fp.col0, free, occ)
     return free[:n_free].copy(), occ[:n_occ].copy()
 
 
 @numba.njit(cache=True)
-def _integrate_kernel(
+def integrate_kernel(
     grid: NDArray[np.uint8],
     patch: NDArray[np.uint8],
     row0: int,
@@ -253,6 +253,12 @@ def _integrate_kernel(
     free: NDArray[np.int64],
     occ: NDArray[np.int64],
 ) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Write the patch's known cells into unknown ones: the compiled loop of :func:`integrate`.
+
+    ``patch``'s element ``[0, 0]`` is grid cell ``(row0, col0)``; the cells turned free and
+    occupied go to ``free`` and ``occ`` (rows ``(row, col)``), their numbers are returned.
+    Public for the robot map's one-pass scan update (:mod:`darepro.sim.robot_map`).
+    """
     h, w = grid.shape
     n_free = 0
     n_occ = 0
@@ -397,7 +403,7 @@ def _table_kernel(
 
 
 @numba.njit(cache=True)
-def _footprint_kernel(
+def footprint_kernel(
     ranges: NDArray[np.float64],
     hit: NDArray[np.bool_],
     hit_xy: NDArray[np.float64],
@@ -416,6 +422,14 @@ def _footprint_kernel(
     cert: NDArray[np.bool_],
     patch: NDArray[np.uint8],
 ) -> bool:  # pragma: no cover - compiled
+    """Certify a scan into ``patch`` (zeros on entry): the compiled loop of :func:`footprint`.
+
+    A scan's ranges, hits and hit points (metres), the grid's origin ``(gx, gy)``, cell
+    size ``s`` and shape, the patch's first cell ``(row0, col0)``, the known map ``grid``
+    (read where ``use_grid``), and the :class:`CertificationTable` arrays. Returns True
+    when a hit falls in a cell the map knows free (:data:`BROKEN_GUARANTEE`). Public for
+    compiled callers: the robot map's one-pass update and the true gain's footprints.
+    """
     n = ranges.shape[0]
     size = patch.shape[0]
     # Free cells: every table entry of the cell must lie inside its beam's range.

@@ -21,7 +21,7 @@ In a corridor wide enough, rule 2 keeps the path on the centre line.
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import Any, Protocol
 
 import numba
 import numpy as np
@@ -87,11 +87,11 @@ def update_penalty(
 
     """
     r0, r1, c0, c1 = box
-    _update_penalty_kernel(grid, penalty, r0, r1, c0, c1, cap)
+    update_penalty_kernel(grid, penalty, r0, r1, c0, c1, cap)
 
 
 @numba.njit(cache=True)
-def _update_penalty_kernel(
+def update_penalty_kernel(
     grid: NDArray[np.uint8],
     penalty: NDArray[np.int64],
     r0: int,
@@ -100,7 +100,10 @@ def _update_penalty_kernel(
     c1: int,
     cap: int,
 ) -> None:  # pragma: no cover - compiled
-    """:func:`update_penalty` for the changed box ``r0..r1, c0..c1`` (half-open)."""
+    """:func:`update_penalty` for the changed box ``r0..r1, c0..c1`` (half-open), compiled.
+
+    Public for the robot map's one-pass scan update (:mod:`darepro.sim.robot_map`).
+    """
     h, w = grid.shape
     k = cap + 1
     # Cells within `cap` of the change may see a new nearest obstacle; the kernel reads
@@ -199,6 +202,22 @@ class SearchTree(Protocol):
 
     def detached(self) -> SearchTree:
         """Return a copy that stays valid after later searches."""
+
+
+def kernels_cached() -> bool:
+    """Whether numba has compiled and cached the path search's kernel (after a first episode).
+
+    Reads numba's cache index path of :func:`_dijkstra_kernel`, which is not numba's public
+    API: with a numba that lays its cache out otherwise the answer is True.
+    """
+    import os
+
+    try:
+        kernel: Any = _dijkstra_kernel
+        index = kernel._cache._cache_file._index_path
+    except AttributeError:
+        return True
+    return os.path.exists(index)
 
 
 class StaleSearchError(DareproError):

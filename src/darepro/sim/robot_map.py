@@ -17,22 +17,22 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, UNKNOWN, GridFrame
 from darepro.sim.frontiers import (
-    _update_adjacent8,
     frontier_mask,
     raw_frontier_mask,
+    update_adjacent8,
     update_frontiers,
 )
 from darepro.sim.lidar import Scan
 from darepro.sim.mapping import (
     BROKEN_GUARANTEE,
     Footprint,
-    _footprint_kernel,
-    _integrate_kernel,
     footprint,
+    footprint_kernel,
     footprint_table,
     integrate,
+    integrate_kernel,
 )
-from darepro.sim.paths import _update_penalty_kernel, clearance, update_penalty, wall_penalty
+from darepro.sim.paths import clearance, update_penalty, update_penalty_kernel, wall_penalty
 from darepro.sim.ray_mapping import RayUpdate
 
 
@@ -349,7 +349,7 @@ def _observe_kernel(
     """
     h, w = grid.shape
     patch[:, :] = 0
-    if _footprint_kernel(
+    if footprint_kernel(
         ranges,
         hit,
         hit_xy,
@@ -372,7 +372,7 @@ def _observe_kernel(
         return
     free = cells[0]
     occ = cells[1]
-    n_free, n_occ = _integrate_kernel(grid, patch, row0, col0, free, occ)
+    n_free, n_occ = integrate_kernel(grid, patch, row0, col0, free, occ)
     use_interior = interior.shape[0] > 0
     n_inside = 0
     for k in range(n_free):
@@ -399,9 +399,9 @@ def _observe_kernel(
         b0, b1, e0, e1 = min(b0, nr0), max(b1, nr1), min(e0, nc0), max(e1, nc1)
     d_frontier = 0
     if n_free or n_occ or n_unobs:
-        d_frontier = _update_adjacent8(frontier, grid, unobservable, b0, b1, e0, e1)
+        d_frontier = update_adjacent8(frontier, grid, unobservable, b0, b1, e0, e1)
     if n_free:
-        _update_penalty_kernel(grid, penalty, f0, f1, g0, g1, cap)
+        update_penalty_kernel(grid, penalty, f0, f1, g0, g1, cap)
     counts[0] = n_free
     counts[1] = n_occ
     counts[2] = n_unobs

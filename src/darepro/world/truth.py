@@ -659,9 +659,9 @@ def _rasterize_cells(
     """Set the cells each segment's grown squares meet (NumPy, all segments at once).
 
     For every segment and every column its x range (grown by ``e`` cells) spans, the
-    segment's y range over that column strip gives the rows; the arithmetic is the one of
-    the former numba loop, operation for operation, so the raster is bit-identical
-    (``tests/test_truth.py`` compares the two). NumPy keeps ``map-info`` and every tool that
+    segment's y range over that column strip gives the rows, with the arithmetic of a loop
+    over segments and columns, operation for operation (``tests/test_truth.py`` compares it
+    with such a loop, compiled, bit for bit). NumPy keeps ``map-info`` and every tool that
     only rasterises free of numba's import.
     """
     rows, cols = out.shape

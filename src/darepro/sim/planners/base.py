@@ -9,6 +9,7 @@ decision). The episode checks every decision (:func:`check_decision`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -127,6 +128,10 @@ class PlanningContext:
     searches_window: bool = False
     events: list[str] = field(default_factory=list)
     _cache: dict[Any, Any] = field(default_factory=dict)
+
+    def fresh(self) -> PlanningContext:
+        """Return the same planning step without what this context has computed and cached."""
+        return dataclasses.replace(self, events=[], _cache={})
 
     @property
     def search(self) -> PathSearch:

@@ -79,10 +79,10 @@ def local_view(ctx: PlanningContext) -> LocalView:
     reg = ctx.local_window(ctx.services.search_margin)
     pgrid, predicted = ctx.services.predictor.predict(m.grid, win)
     window_frontier = ctx.frontier[win.slices()]
-    n_window = int(np.count_nonzero(window_frontier))  # (a full-grid sum: 10x the time)
+    n_window = int(np.count_nonzero(window_frontier))  # (the window's, not the grid's)
     if n_window:
-        # The window's frontier cells on an all-False grid kept for the episode (a fresh
-        # grid a plan cost more than the rest of this function), cleared again after use.
+        # The window's frontier cells on an all-False grid kept for the episode (not a
+        # fresh grid a plan), cleared again after use.
         in_window = ctx.services.cache.get("window_frontier_mask")
         if in_window is None or in_window.shape != m.shape:
             in_window = ctx.services.cache["window_frontier_mask"] = np.zeros(m.shape, np.bool_)
