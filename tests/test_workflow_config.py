@@ -284,3 +284,30 @@ def test_a_key_given_with_snakemake_config_is_named_so():
             SCHEMA,
             USER_SCHEMA,
         )
+
+
+def test_every_property_of_the_workflow_schemas_is_described():
+    """Each key of the workflow's configs says what it is (schemas/*.yaml ``description``)."""
+    from darepro.config import load_yaml
+
+    root = Path(__file__).resolve().parents[1] / "workflow" / "schemas"
+    bare = []
+
+    def walk(node, where):
+        if not isinstance(node, dict):
+            return
+        for key, sub in (node.get("properties") or {}).items():
+            if isinstance(sub, dict) and "description" not in sub and "$ref" not in sub:
+                bare.append(f"{where}.{key}")
+            walk(sub, f"{where}.{key}")
+        for key in ("additionalProperties", "items"):
+            if isinstance(node.get(key), dict):
+                walk(node[key], f"{where}[]")
+        for key, sub in (node.get("$defs") or {}).items():
+            walk(sub, f"{where}.$defs.{key}")
+
+    files = sorted(root.glob("*.yaml"))
+    assert len(files) >= 2
+    for f in files:
+        walk(load_yaml(f), f.name)
+    assert not bare, f"add a description to {bare}"
