@@ -8,10 +8,14 @@ being a frontier; then it plans again. Localisation is perfect and the robot is 
 point. The episode ends when the planner finds no reachable frontier (termination
 ``no_reachable_frontier``) or when the step budget runs out (``budget_exhausted``).
 
-Under the public code's rules (``protocols/public_code.yaml``) the same loop runs them
-instead: line-of-sight motion (:mod:`darepro.sim.motion`: the robot anywhere in the plane,
+The loop asks the episode's rules (:mod:`darepro.sim.rules`, built once from the
+configuration) how to do each of these: the mapping rule's *mapper* scans and writes into
+the map, the motion rule's *driver* says where the robot plans from, moves and when it
+replans, the frontier rule whether unreachable frontiers are forgotten before a plan.
+Under the public code's rules (``protocols/public_code.yaml``) the same loop then runs
+line-of-sight motion (:mod:`darepro.sim.motion`: the robot anywhere in the plane,
 waypoints, a replan at the first scan that changes any cell), ray-traversal mapping
-(:mod:`darepro.sim.ray_mapping`), frontiers the robot's search cannot reach forgotten at
+(:mod:`darepro.sim.ray_mapping`) and frontiers the robot's search cannot reach forgotten at
 each plan. Where the public code raises, the episode goes on and records the event
 (:attr:`Episode.events`, ``result.json``'s ``extra.events``).
 
