@@ -22,11 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from darepro.config import EpisodeConfig, from_mapping, to_mapping
-from darepro.sim.episode import Episode
-from darepro.world import load_world
+from darepro.sim.setup import Setup
 from darepro.world.maps import import_raster
 from darepro.world.raster import write_map_server
-from darepro.world.starts import start_cells
 from darepro.world.truth import World, build_world
 
 RES = 0.03
@@ -76,7 +74,7 @@ def slam_like(h: int = 1000, w: int = 1700, seed: int = 0) -> np.ndarray:
 
 
 def steps_per_second(world: World, start: tuple[int, int], cfg: EpisodeConfig) -> tuple[int, float]:
-    ep = Episode(world, start, cfg)
+    ep = Setup(cfg).episode(world, start)
     t0 = time.perf_counter()
     n = 0
     for _ in ep.run():
@@ -111,10 +109,11 @@ def main() -> None:
         f"world of the image map: {time.perf_counter() - t0:.2f} s, "
         f"{slam.interior_area_m2:.1f} m² interior"
     )
-    office = load_world("maps/office.csv", cfg.grid, cfg.sensor.max_range_m)
+    setup = Setup(cfg)
+    office = setup.world("maps/office.csv")
     worlds = {
-        "office": (office, tuple(int(v) for v in start_cells(office, "maps/office.csv")[0])),
-        "image": (slam, tuple(int(v) for v in start_cells(slam, None)[0])),
+        "office": (office, tuple(int(v) for v in setup.start_cells(office, "maps/office.csv")[0])),
+        "image": (slam, tuple(int(v) for v in setup.start_cells(slam, None)[0])),
     }
     best: dict[str, float] = {}
     for _ in range(args.repeats):

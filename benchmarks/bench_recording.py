@@ -33,9 +33,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from darepro.config import EpisodeConfig, PlannerConfig
 from darepro.recording import RecordingConfig, record_episode
-from darepro.sim.episode import Episode
-from darepro.world import load_world
-from darepro.world.starts import start_cells
+from darepro.sim.setup import Setup
 from darepro.world.truth import build_world
 from synthetic import room_grid
 
@@ -51,7 +49,7 @@ def timed(fn):
 
 
 def plain(world, start, cfg):
-    ep = Episode(world, start, cfg)
+    ep = Setup(cfg).episode(world, start)
     for _ in ep.run():
         pass
     return ep.result
@@ -85,26 +83,27 @@ def main() -> None:
     cfg = EpisodeConfig(planner=PlannerConfig(args.planner))
     office = Path(__file__).parent.parent / "maps" / "office.csv"
     map_path = args.map if args.map is not None else (office if office.exists() else None)
+    setup = Setup(cfg)
     if map_path is None:
         walls = room_grid()
         world = build_world(walls, cfg.grid, cfg.sensor.max_range_m)
         name = f"synthetic {walls.name}"
     else:
-        world = load_world(map_path, cfg.grid, cfg.sensor.max_range_m)
+        world = setup.world(map_path)
         name = str(map_path)
-    start = tuple(int(v) for v in start_cells(world, map_path)[args.start])
+    start = tuple(int(v) for v in setup.start_cells(world, map_path)[args.start])
     settings = RecordingConfig(grid_every=args.grid_every, ray_stride=args.ray_stride)
 
     with tempfile.TemporaryDirectory() as tmp:
         rrd = Path(tmp) / "episode.rrd"
         warm = EpisodeConfig(planner=cfg.planner, max_steps=300)
         plain(world, start, warm)
-        record_episode(rrd, Episode(world, start, warm), settings)
+        record_episode(rrd, Setup(warm).episode(world, start), settings)
 
         runs = []
         for rep in range(args.reps):
             res, *t_plain = timed(lambda: plain(world, start, cfg))
-            _, *t_rec = timed(lambda: record_episode(rrd, Episode(world, start, cfg), settings))
+            _, *t_rec = timed(lambda: record_episode(rrd, setup.episode(world, start), settings))
             size_mb = rrd.stat().st_size / 1e6
             runs.append((rep, t_plain, t_rec, size_mb))
         sizes = entity_sizes(rrd)
