@@ -24,12 +24,14 @@ from skimage.graph import MCP_Geometric
 
 from darepro.grid import FREE, NEIGHBOURS_8, OCCUPIED, UNKNOWN, GridFrame
 from darepro.sim.distances import WindowGraph, distance_field
-from darepro.sim.frontiers import frontier_mask
+from darepro.sim.frontiers import frontier_mask, raw_frontier_mask
 from darepro.sim.lidar import Scan
 from darepro.sim.mapping import GROW_M, HIT_EPS_M, SLACK_M, Footprint, patch_radius
+from darepro.sim.paths import clearance, wall_penalty
 from darepro.sim.planners.distance_advantage import BOUND_SLACK
 from darepro.sim.planners.local import LocalView, passable_window
 from darepro.sim.predictions import Window
+from darepro.sim.robot_map import RobotMap
 from darepro.world.truth import TOUCH_EPS_M, SegmentIndex
 
 
@@ -564,3 +566,20 @@ def preference(
     """
     is_nearest = (goals == nearest) if nearest is not None else np.zeros(len(goals), bool)
     return np.lexsort((np.arange(len(goals)), ~is_nearest, -scores))
+
+
+def check_consistent(m: RobotMap) -> None:
+    """Raise ``AssertionError`` if a derived layer of a robot map drifted from its grid.
+
+    The layers computed from scratch over the whole grid: the free layer, the frontiers
+    (and the raw ones before thinning), their count, the wall penalty.
+    """
+    assert np.array_equal(m.free, m.grid == FREE), "free layer out of step with the grid"
+    expected = frontier_mask(m.grid, m.unobservable, m.frontier_rule)
+    assert np.array_equal(m.frontier, expected), "frontier layer out of step with the grid"
+    if m.raw_frontier is not None:
+        raw = raw_frontier_mask(m.grid, m.unobservable)
+        assert np.array_equal(m.raw_frontier, raw), "raw frontier layer out of step"
+    assert int(m.frontier.sum()) == m.n_frontier, "frontier count out of step"
+    full = wall_penalty(clearance(m.grid, m.clearance_cap), m.clearance_cap)
+    assert np.array_equal(full, m.penalty), "wall penalty out of step with the grid"

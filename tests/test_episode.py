@@ -11,6 +11,7 @@ from darepro.grid import FREE, UNKNOWN
 from darepro.sim.episode import Episode, run_episode
 from darepro.sim.frontiers import frontier_mask
 from darepro.sim.paths import PathSearch
+from oracles import check_consistent
 
 
 class InvariantObserver:
@@ -51,7 +52,7 @@ def test_episode_completes_with_invariants(name):
     assert final.termination == "no_reachable_frontier"
     assert _reachable_frontiers(final) == 0
     assert res.known_interior_fraction >= 0.99
-    final.robot_map.check_consistent()
+    check_consistent(final.robot_map)
 
 
 def test_small_room_is_seen_from_the_start():

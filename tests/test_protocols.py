@@ -45,6 +45,7 @@ from darepro.sim.setup import Setup
 from darepro.world.lines import line_raster, to_cell_units
 from darepro.world.starts import farthest_point_starts, start_cells, uniform_starts
 from darepro.world.truth import build_world, rasterize_segments
+from oracles import check_consistent
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLIC = ROOT / "protocols" / "public_code.yaml"
@@ -430,8 +431,8 @@ def test_decimated_frontiers_stay_consistent_through_an_episode():
     base = run_episode(w, start, EpisodeConfig())
     for rec in ep.run():
         if rec.step % 25 == 0:
-            rec.robot_map.check_consistent()
-    rec.robot_map.check_consistent()
+            check_consistent(rec.robot_map)
+    check_consistent(rec.robot_map)
     assert ep.result is not None and ep.result.termination == "no_reachable_frontier"
     assert ep.result.frontier_cells.max() < base.frontier_cells.max()
 
@@ -582,7 +583,7 @@ def test_public_code_profile_explores_a_small_map(planner):
     start = tuple(int(v) for v in w.frame.cell_of((1.125, 4.125)))
     ep = Episode(w, start, cfg)
     maps = [rec.robot_map for rec in ep.run()]
-    maps[-1].check_consistent()
+    check_consistent(maps[-1])
     res = ep.result
     assert res is not None and res.termination == "no_reachable_frontier"
     assert res.known_interior_fraction > 0.97

@@ -12,6 +12,7 @@ from darepro.sim.mapping import footprint
 from darepro.sim.robot_map import RobotMap
 from darepro.world import load_world
 from darepro.world.starts import start_cells
+from oracles import check_consistent
 
 LAYERS = ("grid", "free", "unobservable", "frontier", "penalty")
 
@@ -33,7 +34,7 @@ def _replay(world, cells, theta0, sensor, cap):
         for layer in LAYERS:
             assert np.array_equal(getattr(a, layer), getattr(b, layer)), layer
         assert a.n_frontier == b.n_frontier
-    b.check_consistent()
+    check_consistent(b)
     return b
 
 

@@ -17,8 +17,6 @@ from numpy.typing import NDArray
 
 from darepro.grid import FREE, UNKNOWN, GridFrame
 from darepro.sim.frontiers import (
-    frontier_mask,
-    raw_frontier_mask,
     update_adjacent8,
     update_frontiers,
 )
@@ -296,23 +294,6 @@ class RobotMap:
         )
         if free_changed:
             update_penalty(self.penalty, self.grid, box, self.clearance_cap)
-
-    def check_consistent(self) -> None:
-        """Raise ``RuntimeError`` if a derived layer drifted from the grid (used by tests)."""
-        if not np.array_equal(self.free, self.grid == FREE):
-            raise RuntimeError("free layer out of step with the grid")
-        expected = frontier_mask(self.grid, self.unobservable, self.frontier_rule)
-        if not np.array_equal(self.frontier, expected):
-            raise RuntimeError("frontier layer out of step with the grid")
-        if self.raw_frontier is not None and not np.array_equal(
-            self.raw_frontier, raw_frontier_mask(self.grid, self.unobservable)
-        ):
-            raise RuntimeError("raw frontier layer out of step with the grid")
-        if int(self.frontier.sum()) != self.n_frontier:
-            raise RuntimeError("frontier count out of step with the frontier layer")
-        full = wall_penalty(clearance(self.grid, self.clearance_cap), self.clearance_cap)
-        if not np.array_equal(full, self.penalty):
-            raise RuntimeError("wall penalty out of step with the grid")
 
 
 @numba.njit(cache=True)
