@@ -307,11 +307,11 @@ class IgRule:
 
 
 def _log1p(gains: NDArray[np.int64]) -> NDArray[np.float64]:
-    return np.log1p(gains.astype(np.float64))
+    return np.asarray(np.log1p(gains), dtype=np.float64)  # (int64 in, float64 out)
 
 
 def _log_max1(gains: NDArray[np.int64]) -> NDArray[np.float64]:
-    return np.log(np.maximum(gains, 1).astype(np.float64))
+    return np.asarray(np.log(np.maximum(gains, 1)), dtype=np.float64)
 
 
 __all__ = [
