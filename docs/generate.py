@@ -39,6 +39,7 @@ def pages() -> dict[Path, str]:
 
 
 def main() -> int:
+    """Write the stale pages (or, with ``--check``, name them and exit 1)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="only say which pages are stale")
     args = ap.parse_args()
