@@ -12,7 +12,6 @@ from catalogue import CATALOGUE
 from darepro.cli import compile_notice, main
 from darepro.cli.planners import plain_text
 from darepro.cli.view import relay, viewer_line
-from darepro.config import EpisodeConfig
 from darepro.world.mapfile import write_segments
 
 

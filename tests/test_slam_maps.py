@@ -16,7 +16,6 @@ from pathlib import Path
 import pytest
 
 from darepro.cli import main
-from darepro.config import EpisodeConfig
 from darepro.world import load_world
 from darepro.world.leaks import MAX_CLOSE_SHARE
 from darepro.world.maps import import_raster
