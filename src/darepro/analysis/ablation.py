@@ -27,8 +27,10 @@ Fig. 4 frontier-peak ratio NF / DA.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+import typing
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,10 +42,17 @@ import pandas as pd
 from darepro.analysis.curves import distance_grid, peak_mean_frontier, read_curve
 from darepro.analysis.stats import MIN_INTERVAL_STARTS, compare, mean_std, paired_differences
 from darepro.analysis.table_text import FEW_STARTS, few_starts_note
+from darepro.config import EpisodeConfig
 from darepro.errors import DareproError
 from darepro.experiments import DA, IG, NF, PAPER_METHODS
 from darepro.sim.planners import get_planner
-from darepro.sim.rules.registry import RULES, follower_settings, rules_of_switch
+from darepro.sim.rules.registry import (
+    RULES,
+    follower_settings,
+    rule_named,
+    rule_of_key,
+    rules_of_switch,
+)
 from darepro.sim.rules.registry import SWITCHES as RULE_SWITCHES
 from darepro.sim.rules.registry import Switch as RuleSwitch
 
@@ -92,15 +101,27 @@ class Switch:
 def _switch(s: RuleSwitch) -> Switch:
     paper: dict[str, Any] = {}
     public: dict[str, Any] = {}
-    for r in rules_of_switch(s):
-        a, b = r.paper(), r.public()
-        for k in r.keys:
-            if a[k] != b[k]:
-                paper[k], public[k] = a[k], b[k]
+    rules = rules_of_switch(s)
+    keys = [k for r in rules for k in r.keys]
+    sections = list(dict.fromkeys(k.split(".")[0] for k in keys))
+    # the keys in the order of their sections in the switch, then of the config's fields
+    for k in sorted(keys, key=lambda k: (sections.index(k.split(".")[0]), _field_index(k))):
+        rule = rule_named(rule_of_key(k))
+        a, b = rule.paper()[k], rule.public()[k]
+        if a != b:
+            paper[k], public[k] = a, b
+    for r in rules:
         for k, (pa, pb) in r.planner_params.items():
             paper[k], public[k] = pa, pb
-    specific = frozenset(r.name for r in rules_of_switch(s) if r.planner_specific)
+    specific = frozenset(r.name for r in rules if r.planner_specific)
     return Switch(s.name, s.label, paper, public, s.rules, specific)
+
+
+def _field_index(key: str) -> int:
+    """Return the position of a dotted key's field in its section's dataclass."""
+    section, name = key.split(".")
+    cls = typing.get_type_hints(EpisodeConfig)[section]
+    return [f.name for f in dataclasses.fields(cls)].index(name)
 
 
 SWITCHES: tuple[Switch, ...] = tuple(_switch(s) for s in RULE_SWITCHES)
