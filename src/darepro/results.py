@@ -21,6 +21,7 @@ from darepro.config import EpisodeConfig, to_mapping
 from darepro.errors import ConfigError, DareproError, short_repr
 from darepro.outputs import write_bytes_atomic
 from darepro.sim.episode import TERMINATIONS, EpisodeResult, is_explored
+from darepro.sim.rules.build import motion_of_document
 from darepro.world.truth import World
 
 RESULT_FORMAT = 1
@@ -148,19 +149,12 @@ def validate_result(doc: Any, source: str | Path) -> None:
     raw_grid = config.get("grid")
     grid: dict[str, Any] = raw_grid if isinstance(raw_grid, dict) else {}
     cell = v.number(grid, "cell_size_m", lo=0.0, where="config.grid.", default=0.25)
-    raw_protocol = config.get("protocol")
-    protocol: dict[str, Any] = raw_protocol if isinstance(raw_protocol, dict) else {}
-    if protocol.get("motion", "cells") == "line_of_sight":
-        # Line-of-sight motion (protocol.motion): a step is a straight leg between
-        # waypoints, at most waypoint_spacing_cells long and possibly much shorter.
-        spacing = v.number(
-            protocol, "waypoint_spacing_cells", lo=0.0, where="config.protocol.", default=1.5
-        )
-        lo, hi = 0.0, steps * cell * spacing * (1 + REL_TOL)
-        what = f"{steps} straight legs of at most {spacing:g} cells of {cell:g} m"
-    else:
-        lo, hi = steps * cell * (1 - REL_TOL), steps * cell * math.sqrt(2.0) * (1 + REL_TOL)
-        what = f"{steps} steps of one {cell:g} m cell"
+    try:
+        motion = motion_of_document(config)
+    except ConfigError as exc:
+        raise ResultError(f"{source}: {exc} (not a valid darepro result document)") from None
+    lo, hi, what = motion.d_T_bounds(steps, cell)
+    lo, hi = lo * (1 - REL_TOL), hi * (1 + REL_TOL)
     if not lo <= d_T <= hi:
         v.fail("d_T_m", d_T, f"between {lo:g} and {hi:g} m ({what})")
     prediction = v.section(config, "prediction", "config.")

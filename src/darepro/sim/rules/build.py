@@ -9,10 +9,12 @@ with one error naming both keys and their rules.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from darepro.config import EpisodeConfig, config_field
+from darepro.config import EpisodeConfig, ProtocolConfig, config_field
 from darepro.errors import ConfigError
 from darepro.sim.rules.driving import (
     CellMotion,
@@ -152,6 +154,36 @@ def build_rules(config: EpisodeConfig) -> Rules:
         motion=motion,
         planning=planning,
     )
+
+
+def motion_of_document(config: Mapping[str, Any]) -> MotionRule:
+    """Return the motion rule of a result document's configuration (plain data).
+
+    ``config`` is the ``config`` section of a ``result.json`` (what
+    :func:`~darepro.config.to_mapping` wrote); a missing protocol section or key takes its
+    default, as an older document's would.
+
+    Raises
+    ------
+    ConfigError
+        For a waypoint spacing that is not a positive finite number.
+
+    """
+    raw = config.get("protocol")
+    section: Mapping[str, Any] = raw if isinstance(raw, Mapping) else {}
+    default = ProtocolConfig()
+    if section.get("motion", default.motion) != "line_of_sight":
+        return CellMotion()
+    spacing = section.get("waypoint_spacing_cells", default.waypoint_spacing_cells)
+    if (
+        isinstance(spacing, bool)
+        or not isinstance(spacing, int | float)
+        or not 0 < spacing < math.inf
+    ):
+        raise ConfigError(
+            f"config.protocol.waypoint_spacing_cells = {spacing!r}; expected a number > 0"
+        )
+    return LineOfSightMotion(float(spacing))
 
 
 def check_requirements(config: EpisodeConfig) -> None:

@@ -258,6 +258,10 @@ class MotionRule:
         """Return the episode's driver; ``sight``: the thin-ray lidar, if the episode has one."""
         raise NotImplementedError
 
+    def d_T_bounds(self, steps: int, cell_m: float) -> tuple[float, float, str]:
+        """Return the least and greatest d_T of ``steps`` steps, metres, and what a step is."""
+        raise NotImplementedError
+
 
 class CellMotion(MotionRule):
     """The paper protocol's: one cell per step, a scan at every cell centre."""
@@ -271,6 +275,14 @@ class CellMotion(MotionRule):
     def driver(self, frame: GridFrame, sight: RaySensor | None) -> Driver:
         """Return a :class:`CellDriver`."""
         return CellDriver(frame.cell_size, sight)
+
+    def d_T_bounds(self, steps: int, cell_m: float) -> tuple[float, float, str]:
+        """Return the bounds of one straight (``cell_m``) or diagonal move a step."""
+        return (
+            steps * cell_m,
+            steps * cell_m * math.sqrt(2.0),
+            f"{steps} steps of one {cell_m:g} m cell",
+        )
 
 
 class LineOfSightMotion(MotionRule):
@@ -291,3 +303,8 @@ class LineOfSightMotion(MotionRule):
         if sight is None:
             raise ValueError("line-of-sight motion needs the thin-ray lidar; none given")
         return SightDriver(frame.cell_size, sight, self.spacing)
+
+    def d_T_bounds(self, steps: int, cell_m: float) -> tuple[float, float, str]:
+        """Return the bounds of a straight leg of at most ``spacing`` cells a step."""
+        what = f"{steps} straight legs of at most {self.spacing:g} cells of {cell_m:g} m"
+        return 0.0, steps * cell_m * self.spacing, what
