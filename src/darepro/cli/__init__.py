@@ -117,6 +117,22 @@ COMMANDS: list[tuple[str, str, str]] = [
         "run reference traces of the authors' public code and report where darepro departs",
     ),
     (
+        "study-maps",
+        "darepro.cli.study_maps",
+        "make or import the maps of one chunk of a study family (workflow/rules/study.smk)",
+    ),
+    (
+        "study-episodes",
+        "darepro.cli.study_episodes",
+        "run one planner from every start of several maps, in one process "
+        "(workflow/rules/study.smk)",
+    ),
+    (
+        "study-report",
+        "darepro.cli.study_report",
+        "tables, figures and STUDY.md of the map study (workflow/rules/study.smk)",
+    ),
+    (
         "check-planner",
         "darepro.cli.check_planner",
         "run the planner contract checks (reachable frontier goals, valid paths, "
