@@ -24,6 +24,7 @@ differences, not a 95% interval.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,9 +80,13 @@ def paired_differences(method: pd.DataFrame, reference: pd.DataFrame) -> pd.Seri
 
 
 def bootstrap_ci(
-    diffs: ArrayLike, samples: int, seed: int, level: float = 0.95
+    diffs: ArrayLike,
+    samples: int,
+    seed: int,
+    level: float = 0.95,
+    statistic: Callable[..., NDArray[np.float64]] = np.mean,
 ) -> tuple[float, float]:
-    """Return the percentile bootstrap interval of the mean of ``diffs``.
+    """Return the percentile bootstrap interval of the mean (or ``statistic``) of ``diffs``.
 
     Parameters
     ----------
@@ -93,6 +98,9 @@ def bootstrap_ci(
         Seed of ``numpy.random.default_rng``.
     level : float
         Coverage of the interval (0.95: the 2.5th and 97.5th percentiles).
+    statistic : callable
+        ``statistic(resamples, axis=1)`` of the ``(samples, n)`` resamples; the mean by
+        default (``np.median``: the interval of the median).
 
     Returns
     -------
@@ -103,13 +111,15 @@ def bootstrap_ci(
     --------
     >>> bootstrap_ci([3.0, 3.0, 3.0], 100, 0)
     (3.0, 3.0)
+    >>> bootstrap_ci([1.0, 2.0, 30.0], 100, 0, statistic=np.median)[1]
+    30.0
 
     """
     d = np.asarray(diffs, dtype=np.float64)
     if d.size == 0:
         return math.nan, math.nan
     rng = np.random.default_rng(seed)
-    means = d[rng.integers(0, d.size, size=(samples, d.size))].mean(axis=1)
+    means = statistic(d[rng.integers(0, d.size, size=(samples, d.size))], axis=1)
     tail = round(50.0 * (1.0 - level), 9)  # 2.5 for level 0.95, exactly
     low, high = np.percentile(means, [tail, 100.0 - tail])
     return float(low), float(high)
