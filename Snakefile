@@ -32,6 +32,8 @@ min_version("9.0")
 # names before the include is merged over them, and --configfile FILE and --config
 # KEY=VALUE on top of both.
 configfile: str(Path(workflow.current_basedir) / "workflow" / "config.yaml")
+# the map study's defaults (its own target, `snakemake --cores 2 study`)
+configfile: str(Path(workflow.current_basedir) / "workflow" / "study.yaml")
 
 
 if "LAB_CONFIG" in globals():
@@ -46,6 +48,8 @@ include: "workflow/rules/baselines.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/user.smk"
 include: "workflow/rules/ablation.smk"
+include: "workflow/rules/study.smk"
+include: "workflow/rules/study_chunks.smk"
 
 
 # Besides the report, the target names every episode and the Fig. 2 state: results/ holds

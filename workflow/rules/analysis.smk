@@ -15,7 +15,10 @@ rule effective_config:
         f"{RESULTS}/logs/summary/config.log",
     params:
         darepro=DAREPRO,
-        config=lambda wc: shlex.quote(json.dumps(config, sort_keys=True)),
+        # the map study has its own config file (rules/study.smk): not the paper's
+        config=lambda wc: shlex.quote(
+            json.dumps({k: v for k, v in config.items() if k != "study"}, sort_keys=True)
+        ),
     shell:
         "{params.darepro} write-config {params.config} --out {output:q} > {log:q} 2>&1"
 

@@ -6,6 +6,9 @@ properties:
   user_experiment:
     type: object
     description: a user's own experiment, validated by user.schema.yaml (rules/user.smk)
+  study:
+    type: object
+    description: the map study, validated by study.schema.yaml (rules/study.smk, study.yaml)
   results:
     type: string
     default: results
