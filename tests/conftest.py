@@ -9,12 +9,12 @@ sys.path.insert(0, str(Path(__file__).parent))
 ROOT = Path(__file__).resolve().parents[1]
 
 
-OPT_IN = ("fuzz", "memory")
-"""Markers of long runs left out unless ``-m`` names them."""
+OPT_IN = ("fuzz", "memory", "slurm")
+"""Markers of runs left out unless ``-m`` names them (slurm: root and Debian's slurm-wlm)."""
 
 
 def pytest_collection_modifyitems(config, items):
-    """Deselect the long runs (markers ``fuzz``, ``memory``) unless ``-m`` asks for them."""
+    """Deselect the opt-in runs (:data:`OPT_IN`) unless ``-m`` asks for them."""
     asked = config.getoption("markexpr") or ""
     skip = [m for m in OPT_IN if m not in asked]
     keep = [i for i in items if not any(i.get_closest_marker(m) for m in skip)]
