@@ -187,6 +187,24 @@ def test_study_maps_imports_a_folder_and_samples_missing_starts(tmp_path):
     assert (out / "ring.csv").read_bytes() == (EXAMPLE / "ring.csv").read_bytes()
 
 
+def test_study_maps_imports_a_slam_map_of_a_folder(tmp_path):
+    """A SLAM-like map_server map (ragged walls, sub-cell gaps, unknown margin) opens as it is."""
+    from darepro.world.raster import write_map_server
+    from nav2_like import depot
+
+    img, res = depot()
+    write_map_server(tmp_path / "plans" / "depot.yaml", img, res, (-3.25, 1.5, 0.0))
+    maps = folder_maps("plans", tmp_path)
+    assert [m.name for m in maps] == ["depot"]
+    out = tmp_path / "maps"
+    source = str(tmp_path / str(maps[0].path))
+    argv = ["study-maps", "--family", "slam", "--files", source, "--starts", "3"]
+    assert main([*argv, "--out-dir", str(out)]) == 0
+    info = json.loads((out / "depot.info.json").read_text())
+    assert info["interior_components"] == 1 and info["passages"]["core_components"] == 1
+    assert 300 < info["interior_area_m2"] < 30 * 15
+
+
 def test_study_maps_refuses_a_map_with_too_few_starts(tmp_path):
     (tmp_path / "tiny.csv").write_bytes((EXAMPLE / "ring.csv").read_bytes())
     (tmp_path / "tiny.starts.csv").write_text("x_m,y_m\n1.125,1.125\n")

@@ -35,7 +35,6 @@ Snakemake and Python start once per chunk, not once per episode.
 
 from __future__ import annotations
 
-import math
 import re
 import shlex
 from collections.abc import Mapping, Sequence
@@ -505,58 +504,3 @@ def folder_maps(
             f"{', '.join(MAP_SUFFIXES)}"
         )
     return tuple(maps.values())
-
-
-# --------------------------------------------------------------------------------------
-# What a cluster job asks for (the ``resources`` section; docs/workflow.md, "A cluster")
-
-
-def per_episode(table: Mapping[str, Any], protocol: str, planner: str) -> float:
-    """Return a resources table's figure for ``planner`` under ``protocol``, or its default.
-
-    >>> per_episode({"paper": {"da": 7.5}, "default": {"default": 60}}, "paper", "da")
-    7.5
-    >>> per_episode({"paper": {"da": 7.5}, "default": {"default": 60}}, "paper", "tsp")
-    60.0
-    """
-    value = table.get(protocol, {}).get(planner, table["default"]["default"])
-    return float(value)
-
-
-def episode_job_runtime(
-    resources: Mapping[str, Any], protocol: str, planner: str, episodes: int
-) -> int:
-    """Return the runtime (minutes) of a job of ``episodes`` episodes: measured CPU, margin.
-
-    ``runtime_margin x (startup_cpu_s + episodes x episode_cpu_s)``, rounded up.
-
-    >>> res = {"episode_cpu_s": {"default": {"default": 10}}, "startup_cpu_s": 10,
-    ...        "runtime_margin": 3}
-    >>> episode_job_runtime(res, "paper", "nf", 20)  # 3 x 210 s
-    11
-    """
-    per = per_episode(resources["episode_cpu_s"], protocol, planner)
-    return minutes(resources["runtime_margin"] * (resources["startup_cpu_s"] + episodes * per))
-
-
-def episode_job_memory(
-    resources: Mapping[str, Any], protocol: str, planner: str, record: bool
-) -> int:
-    """Return the memory (MB) of an episode job: the measured peak with its margin.
-
-    >>> res = {"episode_mem_mb": {"default": {"default": 300}},
-    ...        "record_mem_mb": {"default": {"default": 500}}, "memory_margin": 1.5}
-    >>> episode_job_memory(res, "paper", "da", False), episode_job_memory(res, "paper", "da", True)
-    (450, 750)
-    """
-    table = resources["record_mem_mb" if record else "episode_mem_mb"]
-    return math.ceil(resources["memory_margin"] * per_episode(table, protocol, planner))
-
-
-def minutes(seconds: float) -> int:
-    """Return whole minutes, rounded up, at least one (a SLURM ``runtime``).
-
-    >>> minutes(61.0), minutes(0.0)
-    (2, 1)
-    """
-    return max(1, math.ceil(seconds / 60.0))

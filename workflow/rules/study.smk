@@ -15,6 +15,7 @@ job: one rule per chunk of a family (rules/study_chunks.smk).
 import math
 
 from darepro import study as study_plan
+from darepro import study_resources
 from darepro.config import load_yaml
 from darepro.workflow_config import check_numbers
 
@@ -84,7 +85,7 @@ rule study_report:
         sdir=lambda wc, output: str(Path(output[-1]).parent),
     resources:
         mem_mb=math.ceil(SRES["memory_margin"] * SRES["report_mem_mb"]),
-        runtime=study_plan.minutes(SRES["runtime_margin"] * SRES["report_cpu_s"]),
+        runtime=study_resources.minutes(SRES["runtime_margin"] * SRES["report_cpu_s"]),
     shell:
         "{params.darepro} study-report --config {input.config:q} --study-dir {params.sdir:q}"
         " --out {params.sdir:q} > {log:q} 2>&1"

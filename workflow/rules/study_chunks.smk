@@ -35,7 +35,7 @@ def _map_rule(job):
             starts=STUDY.starts,
         resources:
             mem_mb=math.ceil(SRES["memory_margin"] * SRES["map_mem_mb"]),
-            runtime=study_plan.minutes(
+            runtime=study_resources.minutes(
                 SRES["runtime_margin"] * SRES["map_cpu_s"] * len(job.maps)
             ),
         shell:
@@ -90,10 +90,10 @@ def _episode_rule(family, chunk, maps, runs):
             starts=STUDY.starts,
             seed=STUDY.seed,
         resources:
-            mem_mb=lambda wc: study_plan.episode_job_memory(
+            mem_mb=lambda wc: study_resources.episode_job_memory(
                 SRES, *wc.run.split("/"), STUDY.record
             ),
-            runtime=lambda wc: study_plan.episode_job_runtime(
+            runtime=lambda wc: study_resources.episode_job_runtime(
                 SRES, *wc.run.split("/"), len(maps) * STUDY.starts
             ),
         shell:
