@@ -20,7 +20,7 @@ import yaml
 from scipy import stats as sps
 
 from darepro.analysis import study as st
-from darepro.analysis.study_report import majority, study_markdown, trend
+from darepro.analysis.study_report import MIN_TREND_MAPS, majority, study_markdown, trend
 from darepro.cli import main
 from darepro.errors import ConfigError
 from darepro.study import (
@@ -350,7 +350,7 @@ def test_connectivity_says_why_a_correlation_is_undefined():
     assert math.isnan(c.loc["loops", "rho"]) and c.loc["loops", "note"] == (
         "loops is the same on every map"
     )
-    assert trend(c.loc["loops_per_100m2"]) in ("falls", "shows no clear trend")
+    assert trend(c.loc["loops_per_100m2"]) == "cannot be judged on 4 maps"
     assert trend(c.loc["loops"]) == "is undefined"
 
 
@@ -360,9 +360,13 @@ def test_verdicts():
     lo, hi = st.share_interval(15, 20)
     most = {"maps": 20, "shorter": 15, "longer": 5, "share_ci_low": lo, "share_ci_high": hi}
     assert majority(most) == "most maps" and majority(most, longer=True) == "a minority of maps"
-    assert trend({"rho": 0.4, "rho_ci_low": 0.1, "rho_ci_high": 0.6}) == "rises"
-    assert trend({"rho": -0.4, "rho_ci_low": -0.6, "rho_ci_high": -0.1}) == "falls"
-    assert trend({"rho": 0.1, "rho_ci_low": -0.2, "rho_ci_high": 0.4}) == "shows no clear trend"
+    n = MIN_TREND_MAPS
+    assert trend({"rho": 0.4, "rho_ci_low": 0.1, "rho_ci_high": 0.6, "maps": n}) == "rises"
+    assert trend({"rho": -0.4, "rho_ci_low": -0.6, "rho_ci_high": -0.1, "maps": n}) == "falls"
+    no = {"rho": 0.1, "rho_ci_low": -0.2, "rho_ci_high": 0.4, "maps": n}
+    assert trend(no) == "shows no clear trend"
+    few = {"rho": -1.0, "rho_ci_low": -1.0, "rho_ci_high": -1.0, "maps": n - 1}
+    assert trend(few) == f"cannot be judged on {n - 1} maps"
 
 
 def test_the_report_says_where_it_contradicts_the_paper():

@@ -13,8 +13,9 @@ How a verdict is reached (the words the report uses):
   the interval contains 1/2; **longer on most maps**: the interval lies below 1/2 (and
   mirrored for "longer", the paper's statement about IG);
 * a rank correlation **rises** (falls) with a measure when its bootstrap 95% interval lies
-  above (below) zero, and **shows no clear trend** otherwise; it is **undefined** when the
-  measure or the gain is the same on every map;
+  above (below) zero over at least :data:`MIN_TREND_MAPS` maps, and **shows no clear trend**
+  otherwise; it **cannot be judged** on fewer maps, and is **undefined** when the measure or
+  the gain is the same on every map;
 * between families, the paper orders the gain of DA over NF by its Table I
   (``1 - d_T(DA) / d_T(NF)`` per environment) and calls the office the most complex; the
   study's order is that of the families' median gains.
@@ -100,11 +101,25 @@ def _share_longer_interval(k: int, n: int) -> tuple[float, float]:
     return share_interval(k, n)
 
 
+MIN_TREND_MAPS = 10
+"""Fewer maps than this tell no trend, whatever their interval: a percentile bootstrap of a
+rank correlation over 3 maps can be a single point."""
+
+
 def trend(row: Mapping[str, Any]) -> str:
-    """``rises``, ``falls``, ``shows no clear trend`` or ``is undefined`` (module docstring)."""
+    """Return the verdict on a correlation row (module docstring).
+
+    ``rises``, ``falls``, ``shows no clear trend``, ``cannot be judged on N maps`` (fewer
+    than :data:`MIN_TREND_MAPS`) or ``is undefined``.
+
+    >>> trend({"rho": -1.0, "rho_ci_low": -1.0, "rho_ci_high": -1.0, "maps": 3})
+    'cannot be judged on 3 maps'
+    """
     rho, lo, hi = float(row["rho"]), float(row["rho_ci_low"]), float(row["rho_ci_high"])
     if not math.isfinite(rho):
         return "is undefined"
+    if int(row["maps"]) < MIN_TREND_MAPS:
+        return f"cannot be judged on {int(row['maps'])} maps"
     if lo > 0.0:
         return "rises"
     if hi < 0.0:
@@ -467,7 +482,8 @@ def study_markdown(
         "lies above one half, on *no clear majority* when it contains one half. The paper's "
         '"consistently" is contradicted for a family and protocol when there is no clear '
         "majority or a minority; a trend with connectivity is claimed only when the "
-        "bootstrap interval of ρ excludes zero. Between families, the study's order of "
+        f"bootstrap interval of ρ excludes zero, over at least {MIN_TREND_MAPS} maps. "
+        "Between families, the study's order of "
         "DA's median gain is compared with the order of the paper's Table I gains "
         f"({paper_order}).",
         "",
