@@ -30,6 +30,7 @@ nav:
       - Maps and floor plans: maps.md
       - Recordings: recordings.md
       - Your own experiment: experiment.md
+      - The map study: study.md
   - Reproduction:
       - The workflow and clusters: workflow.md
       - Protocols and the ablation: protocols.md
