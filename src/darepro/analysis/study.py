@@ -401,11 +401,24 @@ def frame_csv(frame: pd.DataFrame) -> str:
     return frame.to_csv(index=False, lineterminator="\n")
 
 
+def two_decimals(x: float) -> str:
+    """Return ``x`` with two decimals, without a minus sign on zero (a rank correlation).
+
+    >>> two_decimals(-0.001), two_decimals(0.456)
+    ('0.00', '0.46')
+    """
+    text = f"{x:.2f}"
+    return "0.00" if text == "-0.00" else text
+
+
 def read_table(path: str | Path) -> pd.DataFrame:
     """Read a table written by :func:`frame_csv` (empty text cells read as ``""``)."""
-    return pd.read_csv(path, keep_default_na=False, na_values=[""]).fillna(
-        {"note": "", "source": ""}
-    )
+    frame = pd.read_csv(path, keep_default_na=False, na_values=[""])
+    for column in ("note", "source"):
+        if column in frame:
+            text = frame[column].astype(object)
+            frame[column] = text.where(text.notna(), "")
+    return frame
 
 
 def finite(values: Sequence[Any]) -> NDArray[np.float64]:

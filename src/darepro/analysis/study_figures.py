@@ -14,7 +14,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from darepro.analysis.plotting import COLOURS, marker, save_png_pdf
-from darepro.analysis.study import MEASURES, POOLED, Measure
+from darepro.analysis.study import MEASURES, POOLED, Measure, two_decimals
 from darepro.sim.planners import get_planner
 from darepro.study import Study
 
@@ -143,7 +143,7 @@ def _scatter(ax, sel, connectivity, study, protocol, planner, m: Measure) -> Non
             & (connectivity["measure"] == m.column)
         ]
         rho = float(row["rho"].iloc[0]) if len(row) else float("nan")
-        label = f"{f.name}: ρ = {rho:.2f}" if np.isfinite(rho) else f"{f.name}: ρ undefined"
+        label = f"{f.name}: ρ " + (f"= {two_decimals(rho)}" if np.isfinite(rho) else "undefined")
         ax.scatter(
             g[m.column],
             g["gain_vs_baseline"],
@@ -160,7 +160,7 @@ def _scatter(ax, sel, connectivity, study, protocol, planner, m: Measure) -> Non
         & (connectivity["measure"] == m.column)
     ]
     if len(pooled) and np.isfinite(float(pooled["rho"].iloc[0])):
-        ax.plot([], [], " ", label=f"pooled: ρ = {float(pooled['rho'].iloc[0]):.2f}")
+        ax.plot([], [], " ", label=f"pooled: ρ = {two_decimals(float(pooled['rho'].iloc[0]))}")
     ax.axhline(0.0, color="#555555", linewidth=0.8, linestyle="--")
     ax.set_xlabel(f"{m.title} ({m.unit})", fontsize=8)
     ax.grid(True, alpha=0.3)

@@ -30,7 +30,7 @@ from typing import Any
 import pandas as pd
 
 from darepro.analysis.paper import load_paper_values
-from darepro.analysis.study import MEASURES, POOLED
+from darepro.analysis.study import MEASURES, POOLED, two_decimals
 from darepro.analysis.table_text import DASH, markdown, p_value
 from darepro.experiments import DA, IG, NF
 from darepro.sim.planners import get_planner
@@ -66,7 +66,7 @@ def _r3(x: float) -> str:
 
 
 def _r2(x: float) -> str:
-    return DASH if not math.isfinite(x) else f"{x:.2f}"
+    return DASH if not math.isfinite(x) else two_decimals(x)
 
 
 def majority(row: Mapping[str, Any], longer: bool = False) -> str:
@@ -215,26 +215,32 @@ def _share_sentence(ratios: pd.DataFrame, study: Study, protocol: str, planner: 
 
 
 def _trend_sentence(conn: pd.DataFrame, study: Study, protocol: str, planner: str) -> str:
-    parts = []
+    """``DA's gain over NF shows no clear trend in the offices (ρ = ...) and the caves ...``.
+
+    Families with the same verdict are named together, in config order; the pooled
+    correlation comes last.
+    """
+    groups: dict[str, list[str]] = {}
     for f in study.families:
         r = _one(conn, family=f.name, protocol=protocol, planner=planner, measure=CONNECTIVITY)
-        if r is None:
-            continue
-        parts.append(f"{trend(r)} in the {family_noun(f)} ({_rho(r)})")
+        if r is not None:
+            groups.setdefault(trend(r), []).append(f"the {family_noun(f)} ({_rho(r)})")
+    parts = [f"{verdict} in {_join(where)}" for verdict, where in groups.items()]
     pooled = _one(conn, family=POOLED, protocol=protocol, planner=planner, measure=CONNECTIVITY)
-    text = f"{_label(planner)}'s gain over {_label(study.baseline)} {_join(parts)}"
     if pooled is not None:
-        text += f", and {trend(pooled)} over all maps pooled ({_rho(pooled)})"
-    return text
+        parts.append(f"{trend(pooled)} over all maps pooled ({_rho(pooled, maps=True)})")
+    return f"{_label(planner)}'s gain over {_label(study.baseline)} {_join(parts)}"
 
 
-def _rho(r: Mapping[str, Any]) -> str:
+def _rho(r: Mapping[str, Any], maps: bool = False) -> str:
+    """``ρ = 0.12 [-0.20, 0.41]`` (and the number of maps), or why it is undefined."""
     if not math.isfinite(float(r["rho"])):
         return str(r["note"]) or "ρ undefined"
-    return (
+    text = (
         f"ρ = {_r2(float(r['rho']))} [{_r2(float(r['rho_ci_low']))}, "
-        f"{_r2(float(r['rho_ci_high']))}], {_maps(int(r['maps']))}"
+        f"{_r2(float(r['rho_ci_high']))}]"
     )
+    return f"{text}, {_maps(int(r['maps']))}" if maps else text
 
 
 def answer(ratios: pd.DataFrame, conn: pd.DataFrame, study: Study) -> str:
@@ -327,9 +333,10 @@ def contradictions(ratios: pd.DataFrame, conn: pd.DataFrame, study: Study) -> li
             theirs = [n for n, _ in paper if n in mine]
             if len(mine) >= 2 and mine != theirs:
                 out.append(
-                    f"under {_protocol(protocol)} DA gains most in the {mine[0]} family "
-                    f"(median gains {', '.join(f'{n} {_pct(g)}' for n, g in order)}), where "
-                    f"the paper's Table I orders {', '.join(f'{n} {_pct(g)}' for n, g in paper)}"
+                    f"under {_protocol(protocol)} the families rank by DA's median gain over "
+                    f"NF as {', '.join(f'{n} {_pct(g)}' for n, g in order)}, where the "
+                    "paper's Table I ranks its maps "
+                    f"{', '.join(f'{n} {_pct(g)}' for n, g in paper)}"
                 )
     return out
 
