@@ -7,13 +7,14 @@ from its tables. The SLURM test (marker ``slurm``, left out unless ``-m`` names 
 does) starts munged, slurmctld and slurmd on this machine (tests/slurm_cluster.py), runs the
 same configuration through ``--profile workflow/profiles/slurm`` with only the account and
 the partition given, and requires the same outputs: every table, figure and report byte for
-byte, every result.json equal but for its timings, every recording equal as Rerun compares
-them.
+byte, every result.json equal but for its timings, every recording holding the same rows but
+for the entities that hold wall-clock times.
 """
 
 from __future__ import annotations
 
 import filecmp
+import hashlib
 import json
 import math
 import os
@@ -105,6 +106,43 @@ def test_profile_reads_account_and_partition_from_the_environment(tmp_path):
     assert f"mem_mb={want}," in dict(jobs)["paper/ig"]
 
 
+TIMED = ("/metrics/planning_ms", "/meta/result")
+"""The entities of a recording that hold wall-clock times (each plan's planning time; the
+result document with its timings): left out of the comparison, as result.json's timings."""
+
+
+def recording_digest(path: Path) -> dict[str, tuple[str, ...]]:
+    """Each entity's rows of a recording, hashed: what it holds, not how it is stored.
+
+    ``rerun rrd compare`` compares chunks, whose boundaries and order in the file follow
+    the logging thread's timing, and finds NaN unequal to NaN (DA's candidates that the
+    public code's search never scored). Here the chunks of an entity that hold the same
+    components are joined in file order (in logging order), without row ids, the log-time
+    timeline and the Arrow metadata (chunk ids, key order), and hashed as Arrow IPC bytes;
+    an entity's digest is the sorted hashes of its component sets.
+    """
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    rows: dict[tuple[str, bool, tuple[str, ...]], list[pa.Table]] = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        if chunk.entity_path in TIMED:
+            continue
+        batch = chunk.to_record_batch()
+        keep = [n for n in batch.schema.names if n not in ("rerun.controls.RowId", "log_time")]
+        table = pa.table({n: batch.column(n) for n in keep})
+        rows.setdefault((chunk.entity_path, chunk.is_static, tuple(sorted(keep))), []).append(table)
+    digests: dict[str, list[str]] = {}
+    for (entity, static, _), tables in rows.items():
+        table = pa.concat_tables(tables).combine_chunks()
+        sink = pa.BufferOutputStream()
+        with pa.ipc.new_stream(sink, table.schema) as writer:
+            writer.write_table(table)
+        digest = hashlib.sha256(sink.getvalue().to_pybytes()).hexdigest()
+        digests.setdefault(f"{entity} {'static' if static else 'temporal'}", []).append(digest)
+    return {k: tuple(sorted(v)) for k, v in digests.items()}
+
+
 def compare_runs(a: Path, b: Path) -> list[str]:
     """Every difference between two study directories, but timings, logs and job costs."""
     diffs = []
@@ -129,10 +167,8 @@ def compare_runs(a: Path, b: Path) -> list[str]:
                 diffs.append(f"{rel}: results differ")
         elif not filecmp.cmp(pa, pb, shallow=False):
             diffs.append(f"{rel}: bytes differ")
-    rerun = Path(sys.executable).with_name("rerun")
     for pa, pb in rrds:
-        r = subprocess.run([str(rerun), "rrd", "compare", str(pa), str(pb)], capture_output=True)
-        if r.returncode != 0:
+        if recording_digest(pa) != recording_digest(pb):
             diffs.append(f"{pa.relative_to(a)}: recordings differ")
     return diffs
 
@@ -161,3 +197,19 @@ def test_smoke_study_on_a_one_node_slurm_cluster_equals_the_local_run(local_run,
     diffs = compare_runs(local_run[0] / "results" / "study", work / "results" / "study")
     assert diffs == [], diffs
     print(f"smoke study: {wall:.0f} s on the one-node SLURM cluster, {local_run[1]:.0f} s locally")
+
+
+def test_recording_digest_tells_two_episodes_apart_and_not_two_runs_of_one(local_run, tmp_path):
+    """The comparison of recordings can fail: another start differs, a rerun does not."""
+    work, _ = local_run
+    d = work / "results" / "study" / "episodes" / "maze" / "public_code" / "da" / "maze_0001"
+    out = tmp_path / "again"
+    argv = [sys.executable, "-m", "darepro.cli", "study-episodes", "--maps"]
+    argv += ["results/study/maps/maze/maze_0001.csv", "--planner", "da", "--protocol"]
+    argv += ["public_code", "--config", str(ROOT / "protocols" / "public_code.yaml")]
+    argv += ["--family", "maze", "--starts", "1", "--out-dir", str(out), "--record"]
+    subprocess.run(argv, check=True, capture_output=True, cwd=work)
+    out = out / "maze_0001" / "s0"
+    again = recording_digest(out / "recording.rrd")
+    assert again == recording_digest(d / "s0" / "recording.rrd")
+    assert again != recording_digest(d / "s1" / "recording.rrd")
