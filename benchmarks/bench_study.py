@@ -12,9 +12,10 @@ Generates ``--maps`` maps of each family with ``darepro study-maps`` (seeds from
 reads back its cost file (CPU time of each map's episodes) and the process's own rusage
 (CPU time and peak resident memory, from ``os.wait4``). Prints one Markdown row per
 (family, protocol, planner, recording): episodes, CPU seconds per episode (mean and max),
-the CPU time the process spends before its first episode (imports, kernel cache), peak RSS
-and episodes per core-hour. CPU time, not wall time: on a shared machine other processes
-inflate it much less. ``--json FILE`` keeps every row.
+the CPU time the process spends before its first episode (imports, kernel cache), peak RSS,
+peak address space (``VmPeak``; without a limit, so with recording on it counts the arenas
+Rerun's allocator only reserves) and episodes per core-hour. CPU time, not wall time: on a
+shared machine other processes inflate it much less. ``--json FILE`` keeps every row.
 """
 
 from __future__ import annotations
@@ -62,9 +63,9 @@ def main() -> None:
     rows = []
     print(
         "| family | protocol | planner | record | episodes | CPU s/episode mean | max "
-        "| startup CPU s | peak RSS (MB) | episodes per core-hour |"
+        "| startup CPU s | peak RSS (MB) | peak address space (MB) | episodes per core-hour |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory(prefix="bench_study_") as tmp:
         for family in args.families.split(","):
             seeds = ",".join(str(args.first_seed + i) for i in range(args.maps))
@@ -138,7 +139,7 @@ def main() -> None:
                         print(
                             f"| {family} | {protocol} | {planner} | {'on' if record else 'off'}"
                             f" | {n} | {row['cpu_s_mean']:.2f} | {row['cpu_s_max']:.2f}"
-                            f" | {row['startup_cpu_s']:.2f} | {rss:.0f}"
+                            f" | {row['startup_cpu_s']:.2f} | {rss:.0f} | {cost['peak_vm_mb']:.0f}"
                             f" | {3600.0 / row['cpu_s_mean']:.0f} |",
                             flush=True,
                         )

@@ -102,7 +102,9 @@ def test_profile_reads_account_and_partition_from_the_environment(tmp_path):
         assert "slurm_account=lab42" in resources and "slurm_partition=short" in resources
     # each asks for the memory measured for its planner (recording on), not the default
     res = yaml.safe_load((ROOT / "workflow" / "study.yaml").read_text())["study"]["resources"]
-    want = math.ceil(res["memory_margin"] * res["record_mem_mb"]["paper"]["ig"])
+    # 2 mazes x 2 starts in a job: 3 recorded episodes after the first
+    peak = res["record_mem_mb"]["paper"]["ig"] + 3 * res["record_mem_mb_per_episode"]
+    want = math.ceil(res["memory_margin"] * peak)
     assert f"mem_mb={want}," in dict(jobs)["paper/ig"]
 
 

@@ -26,18 +26,19 @@ study:
       paper: {nf: 1.5, da: 7.5, ig: 6.0}
       public_code: {nf: 3.5, da: 8.0, ig: 15.0}
       default: {default: 60.0}               # any other protocol or planner
-    episode_mem_mb:         # peak resident memory of an episode job, recording off
-      paper: {nf: 280, da: 280, ig: 310}
-      public_code: {nf: 280, da: 280, ig: 310}
+    episode_mem_mb:         # peak address space of a job, recording off (at least its resident peak)
+      paper: {nf: 660, da: 660, ig: 680}
+      public_code: {nf: 660, da: 660, ig: 680}
       default: {default: 1000}
-    record_mem_mb:          # the same with recording on
-      paper: {nf: 450, da: 450, ig: 520}
-      public_code: {nf: 420, da: 450, ig: 450}
+    record_mem_mb:          # the same with recording on, under a limit (docs/workflow.md, Memory limits)
+      paper: {nf: 900, da: 900, ig: 960}
+      public_code: {nf: 900, da: 900, ig: 960}
       default: {default: 1500}
+    record_mem_mb_per_episode: 20   # each recorded episode after the first keeps about this much
     startup_cpu_s: 10.0     # a cluster job's Snakemake and Python start
     map_cpu_s: 1.5          # making one map and its info
     map_mem_mb: 250
     report_cpu_s: 120.0
     report_mem_mb: 1000
     runtime_margin: 3.0     # runtime = margin x (startup + episodes x CPU s per episode)
-    memory_margin: 1.5      # memory = margin x peak
+    memory_margin: 1.25     # memory = margin x peak

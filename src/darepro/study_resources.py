@@ -44,17 +44,29 @@ def episode_job_runtime(
 
 
 def episode_job_memory(
-    resources: Mapping[str, Any], protocol: str, planner: str, record: bool
+    resources: Mapping[str, Any], protocol: str, planner: str, record: bool, episodes: int = 1
 ) -> int:
     """Return the memory (MB) of an episode job: the measured peak with its margin.
 
-    >>> res = {"episode_mem_mb": {"default": {"default": 300}},
-    ...        "record_mem_mb": {"default": {"default": 500}}, "memory_margin": 1.5}
-    >>> episode_job_memory(res, "paper", "da", False), episode_job_memory(res, "paper", "da", True)
-    (450, 750)
+    The peak is the job's address space (which is at least its resident memory, so the
+    request fits however the cluster counts memory); with recording on, each episode
+    after the first adds ``record_mem_mb_per_episode`` (Rerun's streams of the episodes
+    before it).
+
+    >>> res = {"episode_mem_mb": {"default": {"default": 600}},
+    ...        "record_mem_mb": {"default": {"default": 900}},
+    ...        "record_mem_mb_per_episode": 20, "memory_margin": 1.25}
+    >>> episode_job_memory(res, "paper", "da", False, 30)
+    750
+    >>> [episode_job_memory(res, "paper", "da", True, n) for n in (1, 11)]
+    [1125, 1375]
     """
-    table = resources["record_mem_mb" if record else "episode_mem_mb"]
-    return math.ceil(resources["memory_margin"] * per_episode(table, protocol, planner))
+    if record:
+        peak = per_episode(resources["record_mem_mb"], protocol, planner)
+        peak += resources["record_mem_mb_per_episode"] * (episodes - 1)
+    else:
+        peak = per_episode(resources["episode_mem_mb"], protocol, planner)
+    return math.ceil(resources["memory_margin"] * peak)
 
 
 def minutes(seconds: float) -> int:

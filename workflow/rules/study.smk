@@ -57,7 +57,7 @@ rule study_config:
     run:
         # the section in the config's order (write-config would sort the families)
         import yaml
-        from darepro.world.mapfile import write_text_atomic
+        from darepro.outputs import write_text_atomic
 
         doc = {"study": dict(params.study), "stats": dict(params.stats)}
         write_text_atomic(output[0], yaml.safe_dump(doc, sort_keys=False))

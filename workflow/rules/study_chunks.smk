@@ -91,7 +91,7 @@ def _episode_rule(family, chunk, maps, runs):
             seed=STUDY.seed,
         resources:
             mem_mb=lambda wc: study_resources.episode_job_memory(
-                SRES, *wc.run.split("/"), STUDY.record
+                SRES, *wc.run.split("/"), STUDY.record, len(maps) * STUDY.starts
             ),
             runtime=lambda wc: study_resources.episode_job_runtime(
                 SRES, *wc.run.split("/"), len(maps) * STUDY.starts

@@ -84,13 +84,15 @@ properties:
     description: >
       what a job asks a cluster for, from measured peaks (docs/benchmarks.md, The map study):
       runtime = runtime_margin x (startup + episodes x CPU s per episode), memory =
-      memory_margin x peak
-    required: [episode_cpu_s, episode_mem_mb, record_mem_mb, startup_cpu_s, map_cpu_s,
-               map_mem_mb, report_cpu_s, report_mem_mb, runtime_margin, memory_margin]
+      memory_margin x peak address space (with recording, plus a share per episode)
+    required: [episode_cpu_s, episode_mem_mb, record_mem_mb, record_mem_mb_per_episode,
+               startup_cpu_s, map_cpu_s, map_mem_mb, report_cpu_s, report_mem_mb,
+               runtime_margin, memory_margin]
     properties:
       episode_cpu_s: {$ref: "#/$defs/per_run"}
       episode_mem_mb: {$ref: "#/$defs/per_run"}
       record_mem_mb: {$ref: "#/$defs/per_run"}
+      record_mem_mb_per_episode: {type: number, minimum: 0}
       startup_cpu_s: {type: number, minimum: 0}
       map_cpu_s: {type: number, exclusiveMinimum: 0}
       map_mem_mb: {type: number, exclusiveMinimum: 0}

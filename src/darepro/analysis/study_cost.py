@@ -5,9 +5,9 @@ episodes, the CPU time it spent before the first (imports, loading the compiled 
 and the peak resident memory of its process (:mod:`darepro.cli.study_episodes`). Per
 family, protocol and planner, :func:`cost_table` gives the episodes, the CPU seconds of an
 episode (mean, and the largest map's per-episode mean), the jobs' startup, their peak
-memory and the episodes per core-hour, startup included. These are measurements of one
-run on one machine, so they are written beside the study's results (``cost.csv``,
-``cost.md``), not into the tables its report is written from.
+resident memory and address space, and the episodes per core-hour, startup included. These
+are measurements of one run on one machine, so they are written beside the study's results
+(``cost.csv``, ``cost.md``), not into the tables its report is written from.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ def cost_table(study_dir: str | Path, study: Study) -> pd.DataFrame:
                 "job_cpu": [],
                 "startup": [],
                 "rss": [],
+                "vm": [],
                 "record": [],
             },
         )
@@ -49,6 +50,7 @@ def cost_table(study_dir: str | Path, study: Study) -> pd.DataFrame:
         a["job_cpu"].append(float(doc["cpu_s"]))
         a["startup"].append(float(doc["startup"]["cpu_s"]))
         a["rss"].append(float(doc["peak_rss_mb"]))
+        a["vm"].append(float(doc.get("peak_vm_mb", math.nan)))
         a["record"].append(float(bool(doc["record"])))
     rows = []
     for (family, protocol, planner), a in acc.items():
@@ -68,6 +70,7 @@ def cost_table(study_dir: str | Path, study: Study) -> pd.DataFrame:
                 "startup_cpu_s": sum(a["startup"]) / len(a["startup"]),
                 "job_cpu_s": cpu,
                 "peak_rss_mb": max(a["rss"]),
+                "peak_vm_mb": max(a["vm"]) if not any(map(math.isnan, a["vm"])) else math.nan,
                 "episodes_per_core_hour": 3600.0 * n / cpu if cpu > 0 else math.nan,
             }
         )
@@ -103,6 +106,7 @@ def cost_markdown(cost: pd.DataFrame, study: Study) -> str:
         "largest map",
         "job startup CPU s",
         "peak RSS (MB)",
+        "peak address space (MB)",
         "episodes per core-hour",
     ]
     body = [
@@ -116,6 +120,7 @@ def cost_markdown(cost: pd.DataFrame, study: Study) -> str:
             f"{r['cpu_s_per_episode_max']:.2f}",
             f"{r['startup_cpu_s']:.2f}",
             f"{r['peak_rss_mb']:.0f}",
+            f"{r['peak_vm_mb']:.0f}" if math.isfinite(r["peak_vm_mb"]) else "—",
             f"{r['episodes_per_core_hour']:.0f}",
         ]
         for r in cost.to_dict("records")

@@ -4,7 +4,8 @@ For each map ``M`` of ``--maps``, runs ``darepro episode --map M --start 0,...,S
 this process (the numba kernels load once for the whole chunk) and writes
 ``OUT/NAME/sK/result.json`` (and ``recording.rrd`` with ``--record``), tagged with the
 family, the map's name and the protocol. ``--cost FILE`` also writes the CPU time of each
-map's episodes and the peak memory of the process (JSON), from which the study's
+map's episodes and the peak memory of the process, resident (``ru_maxrss``) and address
+space (``VmPeak``), as JSON, from which the study's
 throughput and its SLURM resources are measured (docs/benchmarks.md). Used by the study's
 rules (workflow/rules/study.smk; darepro.study).
 """
@@ -86,18 +87,32 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # KiB on Linux
 
 
+def _peak_vm_mb() -> float:
+    """Return the process's peak address space (VmPeak), MB; NaN where /proc does not say."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmPeak:"):
+                return int(line.split()[1]) / 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    return float("nan")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run every map's episodes; write the cost file last."""
     from darepro.cli import build_parser
-    from darepro.world.mapfile import write_text_atomic
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_text_atomic
 
     if args.starts < 1:
         raise ConfigError(f"--starts: {args.starts}; expected at least 1")
     names = [m.stem for m in args.maps]
     if len(set(names)) != len(names):
         raise ConfigError(f"--maps: two maps share a name in {', '.join(names)}")
+    if args.cost is not None:  # each episode checks its own outputs
+        check_outputs([Output("--cost", args.cost)], args.maps)
     parser = build_parser("episode")
-    startup = {"cpu_s": _cpu_s(), "peak_rss_mb": _peak_rss_mb()}
+    startup = {"cpu_s": _cpu_s(), "peak_rss_mb": _peak_rss_mb(), "peak_vm_mb": _peak_vm_mb()}
     maps = {}
     for m in args.maps:
         episode = parser.parse_args(episode_argv(args, m))
@@ -108,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
             "cpu_s": _cpu_s() - c0,
             "wall_s": time.perf_counter() - t0,
             "peak_rss_mb": _peak_rss_mb(),
+            "peak_vm_mb": _peak_vm_mb(),
         }
     if args.cost is not None:
         doc = {
@@ -119,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
             "maps": maps,
             "cpu_s": _cpu_s(),
             "peak_rss_mb": _peak_rss_mb(),
+            "peak_vm_mb": _peak_vm_mb(),
         }
-        write_text_atomic(args.cost, json.dumps(doc, indent=1) + "\n")
+        write_text_atomic(args.cost, json.dumps(doc, indent=1) + "\n", "--cost")
     return 0

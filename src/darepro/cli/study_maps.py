@@ -54,9 +54,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Make each map, then write its info."""
+    """Check every output, then make each map and write its info."""
+    from darepro.output_paths import Output, check_outputs
     from darepro.study import generated_name, map_name
+    from darepro.world.starts import starts_path_for
 
+    jobs: list[tuple[Path, dict[str, Any], Path | None]] = []
     if args.generator is not None:
         if not args.seeds:
             raise ConfigError("--seeds: required with --generator; expected S[,S...]")
@@ -67,17 +70,24 @@ def run(args: argparse.Namespace) -> int:
                 f"--seeds: {args.seeds!r}; expected comma-separated integers"
             ) from None
         for seed in seeds:
-            name = generated_name(args.family, seed)
-            out = args.out_dir / f"{name}.csv"
-            _generate(args.generator, seed, out)
-            _write_info(out, args, {"seed": seed, "generator": args.generator})
+            out = args.out_dir / f"{generated_name(args.family, seed)}.csv"
+            jobs.append((out, {"seed": seed, "generator": args.generator}, None))
     else:
         if args.seeds:
             raise ConfigError("--seeds: only used with --generator")
         for f in args.files:
-            out = args.out_dir / f"{map_name(f.stem)}.csv"
-            _import(f, out, args)
-            _write_info(out, args, {"source": str(f)})
+            jobs.append((args.out_dir / f"{map_name(f.stem)}.csv", {"source": str(f)}, f))
+    outputs = []
+    for out, _, _ in jobs:
+        outputs += [Output("--out-dir", out), Output("--out-dir", starts_path_for(out))]
+        outputs.append(Output("--out-dir", out.with_suffix(".info.json")))
+    check_outputs(outputs, [f for _, _, f in jobs if f is not None])
+    for out, origin, source in jobs:
+        if source is None:
+            _generate(args.generator, origin["seed"], out)
+        else:
+            _import(source, out, args)
+        _write_info(out, args, origin)
     return 0
 
 
@@ -91,10 +101,10 @@ def _import(source: Path, out: Path, args: argparse.Namespace) -> None:
     """Copy a segment CSV (and its starts), or import an image; sample starts where none."""
     from darepro.cli import import_map
     from darepro.config import EpisodeConfig
+    from darepro.outputs import write_files
     from darepro.world import load_world
-    from darepro.world.mapfile import write_bytes_atomic
     from darepro.world.mapserver import is_raster_path
-    from darepro.world.starts import farthest_point_starts, starts_path_for, write_starts
+    from darepro.world.starts import farthest_point_starts, starts_path_for, starts_text
 
     if not source.is_file():
         raise ConfigError(f"{source}: no such map file")
@@ -107,20 +117,20 @@ def _import(source: Path, out: Path, args: argparse.Namespace) -> None:
     if source.suffix.lower() != ".csv":
         raise ConfigError(f"{source}: expected a segment .csv, a .yaml, .yml, .pgm or .png map")
     out.parent.mkdir(parents=True, exist_ok=True)
-    write_bytes_atomic(out, source.read_bytes())
-    if starts_in.exists():
-        write_bytes_atomic(starts_path_for(out), starts_in.read_bytes())
+    if starts_in.exists():  # the map and its starts together, or neither
+        write_files([(out, source.read_bytes()), (starts_path_for(out), starts_in.read_bytes())])
     else:
-        world = load_world(out, EpisodeConfig())
-        write_starts(starts_path_for(out), world, farthest_point_starts(world))
+        world = load_world(source, EpisodeConfig())
+        starts = starts_text(world, farthest_point_starts(world)).encode("utf-8")
+        write_files([(out, source.read_bytes()), (starts_path_for(out), starts)])
         print(f"{source}: no start locations beside it; sampled -> {starts_path_for(out)}")
 
 
 def _write_info(out: Path, args: argparse.Namespace, origin: dict[str, Any]) -> None:
     """Write ``NAME.info.json``: map-info's figures, checked to have enough starts."""
     from darepro.config import EpisodeConfig
+    from darepro.outputs import write_text_atomic
     from darepro.world import load_world
-    from darepro.world.mapfile import write_text_atomic
     from darepro.world.mapinfo import map_info
     from darepro.world.starts import start_cells
 

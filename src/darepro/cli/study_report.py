@@ -14,6 +14,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+REPORT_FILES = (
+    "design.yaml",
+    *(f"tables/{t}.csv" for t in ("episodes", "maps", "map_info", "ratios", "connectivity")),
+    *(f"figures/{f}.{s}" for f in ("ratios", "connectivity") for s in ("png", "pdf")),
+    "STUDY.md",
+)
+"""What ``study-report`` writes under ``--out`` (without ``--cost``)."""
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``study-report`` subcommand."""
@@ -42,10 +50,13 @@ def run(args: argparse.Namespace) -> int:
     from darepro.analysis.study_figures import write_figures
     from darepro.analysis.study_report import study_markdown
     from darepro.experiments import DA
-    from darepro.world.mapfile import write_text_atomic
+    from darepro.output_paths import Output, check_outputs
+    from darepro.outputs import write_text_atomic
 
     study, samples, seed = st.read_study_config(args.config)
     out = Path(args.out)
+    names = ["cost.csv", "cost.md"] if args.cost else [*REPORT_FILES]
+    check_outputs([Output("--out", out / n) for n in names], [args.config])
     if args.cost:
         cost = cost_table(args.study_dir, study)
         write_text_atomic(out / "cost.csv", st.frame_csv(cost))
