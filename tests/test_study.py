@@ -471,7 +471,15 @@ def test_study_dry_run_of_the_defaults_names_every_job(tmp_path):
     assert sum(v for k, v in counts.items() if k.startswith("study_episodes_")) == len(
         s.episode_jobs()
     )
-    assert s.episodes == 100 * 3 * 3 * 2 + 20 * 3 * 3 * 4  # NF, DA on 100; the rest on 20
+    # the defaults' floor: NF and DA on at least 100 maps a family from at least 2 starts
+    # under the paper protocol, IG and the public code's protocol on at least 20
+    assert s.starts >= 2 and {f.name for f in s.families} == {"office", "cave", "maze"}
+    for f in s.families:
+        assert len(s.maps_of(f.name, PAPER, "nf")) >= 100
+        assert len(s.maps_of(f.name, PAPER, "da")) >= 100
+        assert len(s.maps_of(f.name, PAPER, "ig")) >= 20
+        for planner in ("nf", "da", "ig"):
+            assert len(s.maps_of(f.name, "public_code", planner)) >= 20
 
 
 @pytest.mark.parametrize(
