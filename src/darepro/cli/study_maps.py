@@ -100,7 +100,6 @@ def _generate(generator: str, seed: int, out: Path) -> None:
 def _import(source: Path, out: Path, args: argparse.Namespace) -> None:
     """Copy a segment CSV (and its starts), or import an image; sample starts where none."""
     from darepro.cli import import_map
-    from darepro.config import EpisodeConfig
     from darepro.outputs import write_files
     from darepro.world import load_world
     from darepro.world.mapserver import is_raster_path
@@ -120,7 +119,7 @@ def _import(source: Path, out: Path, args: argparse.Namespace) -> None:
     if starts_in.exists():  # the map and its starts together, or neither
         write_files([(out, source.read_bytes()), (starts_path_for(out), starts_in.read_bytes())])
     else:
-        world = load_world(source, EpisodeConfig())
+        world = load_world(source)
         starts = starts_text(world, farthest_point_starts(world)).encode("utf-8")
         write_files([(out, source.read_bytes()), (starts_path_for(out), starts)])
         print(f"{source}: no start locations beside it; sampled -> {starts_path_for(out)}")
@@ -128,13 +127,12 @@ def _import(source: Path, out: Path, args: argparse.Namespace) -> None:
 
 def _write_info(out: Path, args: argparse.Namespace, origin: dict[str, Any]) -> None:
     """Write ``NAME.info.json``: map-info's figures, checked to have enough starts."""
-    from darepro.config import EpisodeConfig
     from darepro.outputs import write_text_atomic
     from darepro.world import load_world
     from darepro.world.mapinfo import map_info
     from darepro.world.starts import start_cells
 
-    world = load_world(out, EpisodeConfig())
+    world = load_world(out)  # as darepro map-info reads it
     starts = start_cells(world, out)  # read and checked: every start a free interior cell
     if len(starts) < args.starts:
         raise ConfigError(
