@@ -102,12 +102,12 @@ class Family:
 
 @dataclass(frozen=True)
 class Run:
-    """One planner under one protocol, on the first ``maps`` maps of every family.
+    """One planner under one protocol (by name), on the first ``maps`` maps of every family.
 
     ``maps`` None means every map.
     """
 
-    protocol: str
+    protocol_name: str
     planner: str
     maps: int | None
 
@@ -123,10 +123,10 @@ class MapJob:
 
 @dataclass(frozen=True)
 class EpisodeJob:
-    """Every start of one planner under one protocol on the maps of one chunk."""
+    """Every start of one planner under one protocol (by name) on the maps of one chunk."""
 
     family: str
-    protocol: str
+    protocol_name: str
     planner: str
     chunk: int
     maps: tuple[MapSource, ...]
@@ -168,11 +168,11 @@ class Study:
     @property
     def protocols(self) -> tuple[str, ...]:
         """Return the protocols, in config order."""
-        return tuple(dict.fromkeys(r.protocol for r in self.runs))
+        return tuple(dict.fromkeys(r.protocol_name for r in self.runs))
 
     def planners(self, protocol: str) -> tuple[str, ...]:
         """Return the planners of ``protocol``, in config order."""
-        return tuple(r.planner for r in self.runs if r.protocol == protocol)
+        return tuple(r.planner for r in self.runs if r.protocol_name == protocol)
 
     def family(self, name: str) -> Family:
         """Return the family called ``name``."""
@@ -184,7 +184,7 @@ class Study:
     def run(self, protocol: str, planner: str) -> Run:
         """Return the run of ``planner`` under ``protocol``."""
         for r in self.runs:
-            if (r.protocol, r.planner) == (protocol, planner):
+            if (r.protocol_name, r.planner) == (protocol, planner):
                 return r
         raise ConfigError(f"study: no run of planner {planner!r} under protocol {protocol!r}")
 
@@ -208,8 +208,8 @@ class Study:
         out = []
         for f in self.families:
             for r in self.runs:
-                for c, maps in self.chunks(self.maps_of(f.name, r.protocol, r.planner)):
-                    out.append(EpisodeJob(f.name, r.protocol, r.planner, c, maps))
+                for c, maps in self.chunks(self.maps_of(f.name, r.protocol_name, r.planner)):
+                    out.append(EpisodeJob(f.name, r.protocol_name, r.planner, c, maps))
         return out
 
     def map_job(self, family: str, chunk: int) -> MapJob:
@@ -270,7 +270,7 @@ def job_cost_path(family: str, protocol: str, planner: str, chunk: int | str) ->
 def result_paths(study: Study) -> list[str]:
     """Return every episode's ``result.json``, relative to the study directory."""
     return [
-        f"{episode_dir(j.family, j.protocol, j.planner, m.name, k)}/result.json"
+        f"{episode_dir(j.family, j.protocol_name, j.planner, m.name, k)}/result.json"
         for j in study.episode_jobs()
         for m in j.maps
         for k in range(study.starts)

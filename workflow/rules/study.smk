@@ -40,7 +40,7 @@ STUDY_INFOS = [
     f"{SDIR}/{study_plan.info_path(f.name, m.name)}" for f in STUDY.families for m in f.maps
 ]
 STUDY_COSTS = [
-    f"{SDIR}/{study_plan.job_cost_path(j.family, j.protocol, j.planner, j.chunk)}"
+    f"{SDIR}/{study_plan.job_cost_path(j.family, j.protocol_name, j.planner, j.chunk)}"
     for j in STUDY.episode_jobs()
 ]
 

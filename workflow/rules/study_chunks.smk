@@ -110,7 +110,7 @@ for _job in STUDY.map_jobs():
 # whose maps cover exactly those of the chunk
 _chunks = {}
 for _j in STUDY.episode_jobs():
-    _chunks.setdefault((_j.family, _j.chunk, _j.maps), []).append(f"{_j.protocol}/{_j.planner}")
+    _chunks.setdefault((_j.family, _j.chunk, _j.maps), []).append(f"{_j.protocol_name}/{_j.planner}")
 for (_family, _chunk, _maps), _runs in _chunks.items():
     _episode_rule(_family, _chunk, _maps, _runs)
 

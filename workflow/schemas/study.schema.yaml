@@ -74,9 +74,10 @@ properties:
   record:
     type: object
     additionalProperties: false
+    description: a Rerun recording of every episode (docs, Recordings)
     properties:
-      enabled: {type: boolean, default: false}
-      grid_every: {type: integer, minimum: 1, default: 16}
+      enabled: {type: boolean, default: false, description: "write recording.rrd beside each result"}
+      grid_every: {type: integer, minimum: 1, default: 16, description: "log every K-th occupancy-grid change"}
     default: {enabled: false, grid_every: 16}
   resources:
     type: object
@@ -92,14 +93,15 @@ properties:
       episode_cpu_s: {$ref: "#/$defs/per_run"}
       episode_mem_mb: {$ref: "#/$defs/per_run"}
       record_mem_mb: {$ref: "#/$defs/per_run"}
-      record_mem_mb_per_episode: {type: number, minimum: 0}
-      startup_cpu_s: {type: number, minimum: 0}
-      map_cpu_s: {type: number, exclusiveMinimum: 0}
-      map_mem_mb: {type: number, exclusiveMinimum: 0}
-      report_cpu_s: {type: number, exclusiveMinimum: 0}
-      report_mem_mb: {type: number, exclusiveMinimum: 0}
-      runtime_margin: {type: number, minimum: 1}
-      memory_margin: {type: number, minimum: 1}
+      record_mem_mb_per_episode:
+        {type: number, minimum: 0, description: "MB each recorded episode after a job's first adds"}
+      startup_cpu_s: {type: number, minimum: 0, description: "CPU s a cluster job spends starting"}
+      map_cpu_s: {type: number, exclusiveMinimum: 0, description: "CPU s to make one map and its info"}
+      map_mem_mb: {type: number, exclusiveMinimum: 0, description: "peak MB of a map job"}
+      report_cpu_s: {type: number, exclusiveMinimum: 0, description: "CPU s of the report"}
+      report_mem_mb: {type: number, exclusiveMinimum: 0, description: "peak MB of the report"}
+      runtime_margin: {type: number, minimum: 1, description: "runtime asked for / CPU measured"}
+      memory_margin: {type: number, minimum: 1, description: "memory asked for / peak measured"}
 $defs:
   per_run:
     type: object

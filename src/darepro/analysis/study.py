@@ -102,14 +102,14 @@ def episodes_table(study_dir: str | Path, study: Study) -> pd.DataFrame:
     for j in study.episode_jobs():
         for m in j.maps:
             for k in range(study.starts):
-                d = Path(study_dir) / episode_dir(j.family, j.protocol, j.planner, m.name, k)
+                d = Path(study_dir) / episode_dir(j.family, j.protocol_name, j.planner, m.name, k)
                 path = d / "result.json"
                 if not path.is_file():
                     raise ResultFileError(f"{path}: missing; expected the study's episode")
                 doc = read_result(path)
                 row = episode_row(doc, str(path))
                 tags = doc.get("tags") or {}
-                want = {"family": j.family, "map": m.name, "protocol": j.protocol}
+                want = {"family": j.family, "map": m.name, "protocol": j.protocol_name}
                 for key, value in want.items():
                     if tags.get(key) != value:
                         raise ResultFileError(

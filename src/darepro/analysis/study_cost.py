@@ -27,13 +27,13 @@ def cost_table(study_dir: str | Path, study: Study) -> pd.DataFrame:
     """One row per (family, protocol, planner) of the study (module docstring)."""
     acc: dict[tuple[str, str, str], dict[str, list[float]]] = {}
     for j in study.episode_jobs():
-        path = Path(study_dir) / job_cost_path(j.family, j.protocol, j.planner, j.chunk)
+        path = Path(study_dir) / job_cost_path(j.family, j.protocol_name, j.planner, j.chunk)
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise ResultFileError(f"{path}: cannot read the job's cost ({exc})") from exc
         a = acc.setdefault(
-            (j.family, j.protocol, j.planner),
+            (j.family, j.protocol_name, j.planner),
             {
                 "per_episode": [],
                 "episodes": [],

@@ -36,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner", required=True, help="planner name (see 'darepro planners')")
     p.add_argument(
         "--protocol",
+        dest="protocol_name",
         required=True,
         help="the protocol's name, stored in each result's tags (paper, public_code, ...)",
     )
@@ -55,7 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def episode_argv(args: argparse.Namespace, map_file: Path) -> list[str]:
     """Return the ``darepro episode`` arguments of one map's episodes.
 
-    >>> ns = argparse.Namespace(planner="da", protocol="paper", config=None, family="maze",
+    >>> ns = argparse.Namespace(planner="da", protocol_name="paper", config=None, family="maze",
     ...     starts=2, seed=0, out_dir=Path("E"), record=False, record_grid_every=16)
     >>> " ".join(episode_argv(ns, Path("m/maze_0001.csv")))  # doctest: +NORMALIZE_WHITESPACE
     'episode --map m/maze_0001.csv --planner da --start 0,1 --seed 0
@@ -69,7 +70,7 @@ def episode_argv(args: argparse.Namespace, map_file: Path) -> list[str]:
     argv += ["--seed", str(args.seed), "--out", out, "--quiet"]
     if args.config is not None:
         argv += ["--config", str(args.config)]
-    for key, value in (("family", args.family), ("map", name), ("protocol", args.protocol)):
+    for key, value in (("family", args.family), ("map", name), ("protocol", args.protocol_name)):
         argv += ["--tag", f"{key}={value}"]
     argv += ["--tag", "start={start}"]
     if args.record:
@@ -128,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     if args.cost is not None:
         doc = {
             "family": args.family,
-            "protocol": args.protocol,
+            "protocol": args.protocol_name,
             "planner": args.planner,
             "record": bool(args.record),
             "startup": startup,
