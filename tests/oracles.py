@@ -440,41 +440,8 @@ def branch_and_bound_plain(
     upper: NDArray[np.float64],
     reach: NDArray[np.float64],
 ) -> tuple[int, NDArray[np.bool_], NDArray[np.float64]]:
-    """Branch and bound over candidate frontiers (window cells) for the best advantage.
-
-    Two upper bounds of ``far(t_j)`` are kept for every candidate, both from the triangle
-    inequality, and a candidate is searched only while its bound can still beat the best
-    exact score. After searching from ``t_i``:
-
-    * ``far(t_i) + d(t_i, t_j)`` (every cell reached via ``t_i``);
-    * ``mean_s min(d(r, t_j) + d(r, s), d(t_i, t_j) + d(t_i, s))``: each cell ``s`` reached
-      via whichever of the robot ``r`` and ``t_i`` is shorter. Any choice per cell bounds
-      the mean, so the cells are binned by ``d(r, s) - d(t_i, s)`` and one threshold per
-      candidate picks the branch bin by bin (exact up to one bin's width, and still valid).
-
-    Parameters
-    ----------
-    graph : WindowGraph
-        Known or predicted free cells of the window.
-    cells : ndarray of shape (K, 2), int64
-        Candidate frontier cells (window coordinates), in settle order.
-    d_robot : ndarray of shape (K,), float64
-        ``d(s, t)`` for each candidate (the robot's driving distance), cells.
-    upper : ndarray of shape (K,), float64
-        Valid upper bounds of ``far(t)`` known beforehand, cells.
-    reach : ndarray of shape (h, w), float64
-        Distances from the robot through the window's passable cells (``inf`` outside R).
-
-    Returns
-    -------
-    best : int
-        Index of the winning candidate: the largest ``far(t) - d(s, t)``, the first
-        (nearest) one on ties.
-    evaluated : ndarray of shape (K,), bool
-        Candidates whose farness was computed exactly.
-    farness : ndarray of shape (K,), float64
-        ``far(t)`` in cells where evaluated, NaN elsewhere.
-
+    """The loop of :func:`darepro.sim.planners.distance_advantage._argmax_distance_advantage`
+    in NumPy: the same parameters, bounds, search order and returns (its docstring).
     """
     k = len(cells)
     in_r = np.isfinite(reach)

@@ -37,6 +37,7 @@ from darepro.sim.planners import (
     check_decision,
     get_planner,
 )
+from darepro.sim.planners.base import check_nothing_reachable
 from darepro.world import World
 from darepro.world.mapfile import WallMap
 from darepro.world.truth import build_world
@@ -164,13 +165,7 @@ def _checked(
                 "expected the same decision for the same state"
             )
         if first is None:
-            res = ctx.search_from_robot(stop_after=1)
-            if len(res.targets_found):
-                cell = divmod(int(res.targets_found[0]), ctx.frame.shape[1])
-                raise PlannerContractError(
-                    f"{where}: returned None while frontier {cell} is reachable; expected "
-                    "None only when no frontier is reachable"
-                )
+            check_nothing_reachable(ctx, where)
             return None
         if not ctx.robot_map.frontier[tuple(first.goal)]:
             raise PlannerContractError(f"{where}: goal {first.goal} is not a frontier cell")

@@ -28,7 +28,12 @@ from typing import Any
 import numpy as np
 
 from darepro.errors import DareproError, PlannerError, clip, short_repr, traceback_wanted
-from darepro.sim.planners.base import Decision, PlannerContractError, PlanningContext
+from darepro.sim.planners.base import (
+    Decision,
+    PlannerContractError,
+    PlanningContext,
+    check_nothing_reachable,
+)
 
 PACKAGE_DIR = Path(__file__).resolve().parents[2]
 """``src/darepro``: frames below it are darepro's, not the plugin's."""
@@ -76,13 +81,7 @@ def guarded(
                 "expected it to read the map only"
             )
         if out is None:
-            res = ctx.search_from_robot(stop_after=1)
-            if len(res.targets_found):
-                cell = divmod(int(res.targets_found[0]), ctx.frame.shape[1])
-                raise PlannerContractError(
-                    f"{where}: returned None while frontier {cell} is reachable; expected "
-                    "None only when no frontier is reachable"
-                )
+            check_nothing_reachable(ctx, where)
             return None
         return checked_types(out, where)
 

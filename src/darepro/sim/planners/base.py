@@ -280,6 +280,20 @@ class PlanningContext:
         )
 
 
+def check_nothing_reachable(ctx: PlanningContext, where: str) -> None:
+    """Raise :class:`PlannerContractError` if a frontier is reachable (a planner returned None).
+
+    ``where`` opens the message (``planner 'x' at step 12``).
+    """
+    res = ctx.search_from_robot(stop_after=1)
+    if len(res.targets_found):
+        cell = divmod(int(res.targets_found[0]), ctx.frame.shape[1])
+        raise PlannerContractError(
+            f"{where}: returned None while frontier {cell} is reachable; expected "
+            "None only when no frontier is reachable"
+        )
+
+
 def check_decision(decision: Decision, ctx: PlanningContext, planner: str) -> None:
     """Raise :class:`PlannerContractError` unless ``decision`` obeys the contract.
 
