@@ -290,18 +290,7 @@ class Episode:
         cov_curve: list[float] = []
         fr_curve: list[int] = []
 
-        def sense(at: tuple[int, int], pos: tuple[float, float]) -> tuple[Scan, MapUpdate]:
-            """Scan from ``pos`` (cell units) in cell ``at``; integrate it into the map."""
-            nonlocal known_interior
-            t0 = time.perf_counter()
-            sc = mapper.scan(robot_map.grid, at, pos)
-            t1 = time.perf_counter()
-            upd, n_inside = mapper.integrate(robot_map, at, interior)
-            known_interior += n_inside
-            t2 = time.perf_counter()
-            timings["sensing"] += t1 - t0
-            timings["mapping"] += t2 - t1
-            return sc, upd
+        observe = mapper.observe
 
         def _record(happened: list[str], step: int, plan: int) -> None:
             for what in happened:
@@ -330,7 +319,8 @@ class Episode:
             return decision, dt
 
         pos: tuple[float, float] = (float(cell[1]), float(cell[0]))
-        sc, upd = sense(cell, pos)
+        sc, upd, n_inside = observe(robot_map, cell, pos, interior, timings)
+        known_interior += n_inside
         termination: str | None = None
         need_plan = True
         goal = cell
@@ -378,7 +368,8 @@ class Episode:
             steps += 1
             traj.append(cell)
             dist_curve.append(distance)
-            sc, upd = sense(cell, pos)
+            sc, upd, n_inside = observe(robot_map, cell, pos, interior, timings)
+            known_interior += n_inside
             need_plan = drive.replan(cell, goal, upd, robot_map.frontier)
 
         timings["total"] = time.perf_counter() - t_begin

@@ -210,7 +210,10 @@ class CellDriver(Driver):
 
     def replan(self, cell: Cell, goal: Cell, upd: MapUpdate, frontier: NDArray[np.bool_]) -> bool:
         """At the goal, after a change, or when the goal is no frontier any more."""
-        return cell == goal or upd.n_changed > 0 or not frontier[goal]
+        # MapUpdate.n_changed written out: this runs at every step
+        turned = upd.turned_occupied
+        changed = upd.n_new_known > 0 or (turned is not None and turned.shape[0] > 0)
+        return cell == goal or changed or not frontier[goal]
 
 
 class SightDriver(Driver):
@@ -249,6 +252,8 @@ class MotionRule:
     name = ""
     needs_sight = False
     """Whether the robot needs the thin-ray lidar's line-of-sight test to move."""
+    scans_at_centres = False
+    """Whether every scan is taken from the centre of the robot's cell."""
 
     def scan_point(self, frame: GridFrame, at: Cell, pos: Point) -> NDArray[np.float64]:
         """Where a scan is taken, metres: the robot in cell ``at``, at ``pos`` (cell units)."""
@@ -267,6 +272,7 @@ class CellMotion(MotionRule):
     """The paper protocol's: one cell per step, a scan at every cell centre."""
 
     name = "cells"
+    scans_at_centres = True
 
     def scan_point(self, frame: GridFrame, at: Cell, pos: Point) -> NDArray[np.float64]:
         """Return the centre of cell ``at``."""

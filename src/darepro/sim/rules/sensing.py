@@ -9,6 +9,7 @@ into the robot's map (:class:`CertifiedMapper`, :class:`RayTraversalMapper`).
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -17,7 +18,7 @@ from numpy.typing import NDArray
 from darepro.config import SensorConfig
 from darepro.grid import GridFrame
 from darepro.sim.lidar import Scan, first_ray_angle, scan
-from darepro.sim.ray_mapping import RayMapper, RayUpdate
+from darepro.sim.ray_mapping import RayMapper
 from darepro.sim.rays import RaySensor, ray_directions, seeded_directions
 from darepro.sim.robot_map import MapUpdate, RobotMap
 from darepro.world.truth import World
@@ -86,22 +87,28 @@ class FixedAngles(RaysRule):
 class Mapper:
     """One episode's scans, written into the robot's map (made by a :class:`MappingRule`).
 
-    :meth:`scan` takes a scan (timed as sensing), :meth:`integrate` writes what it saw
-    into the map and updates the derived layers (timed as mapping).
+    :meth:`observe` takes a scan (timed as sensing), writes what it saw into the map and
+    updates the derived layers (timed as mapping). It runs at every step, so it is one call
+    with the two phases written out, not two.
     """
 
     def start(self, robot_map: RobotMap, cell: tuple[int, int], interior: NDArray[np.bool_]) -> int:
         """Prepare the map at the start cell; return how many interior cells it knows already."""
         return 0
 
-    def scan(self, grid: NDArray[np.uint8], at: tuple[int, int], pos: Point) -> Scan:
-        """Scan from ``pos`` (cell units) in cell ``at``, metres in the returned scan."""
-        raise NotImplementedError
+    def observe(
+        self,
+        robot_map: RobotMap,
+        at: tuple[int, int],
+        pos: Point,
+        interior: NDArray[np.bool_],
+        timings: dict[str, float],
+    ) -> tuple[Scan, MapUpdate, int]:
+        """Scan from ``pos`` (cell units) in cell ``at`` and write the scan into ``robot_map``.
 
-    def integrate(
-        self, robot_map: RobotMap, at: tuple[int, int], interior: NDArray[np.bool_]
-    ) -> tuple[MapUpdate, int]:
-        """Write the last scan into ``robot_map``; return the update, interior cells made known."""
+        Returns the scan (metres), the map's update and how many interior cells it made
+        known; adds the seconds taken to ``timings["sensing"]`` and ``timings["mapping"]``.
+        """
         raise NotImplementedError
 
 
@@ -116,52 +123,68 @@ class CertifiedMapper(Mapper):
         self.sensor = sensor
         self.theta0 = theta0
         self.scan_point = motion.scan_point
-        self._last: Scan | None = None
+        self.at_centres = motion.scans_at_centres
 
     def start(self, robot_map: RobotMap, cell: tuple[int, int], interior: NDArray[np.bool_]) -> int:
         """Mark the start cell free: the robot knows the cell it stands in."""
         robot_map.mark_free(cell)
         return 1 if interior[cell] else 0
 
-    def scan(self, grid: NDArray[np.uint8], at: tuple[int, int], pos: Point) -> Scan:
-        """Return the scan from the motion rule's point (:func:`~darepro.sim.lidar.scan`)."""
-        self._last = scan(
-            self.index, self.scan_point(self.frame, at, pos), self.theta0, self.sensor
-        )
-        return self._last
+    def observe(
+        self,
+        robot_map: RobotMap,
+        at: tuple[int, int],
+        pos: Point,
+        interior: NDArray[np.bool_],
+        timings: dict[str, float],
+    ) -> tuple[Scan, MapUpdate, int]:
+        """Scan, certify the footprint and write it into the map.
 
-    def integrate(
-        self, robot_map: RobotMap, at: tuple[int, int], interior: NDArray[np.bool_]
-    ) -> tuple[MapUpdate, int]:
-        """Certify the scan's footprint and write it (:meth:`RobotMap.observe_scan`)."""
-        assert self._last is not None, "scan before integrate"
-        return robot_map.observe_scan(self._last, self.frame, at, interior)
+        The scan is taken from the motion rule's point (:func:`~darepro.sim.lidar.scan`) and
+        written by :meth:`RobotMap.observe_scan`.
+        """
+        t0 = time.perf_counter()
+        frame = self.frame
+        xy = frame.center_of(at) if self.at_centres else self.scan_point(frame, at, pos)
+        sc = scan(self.index, xy, self.theta0, self.sensor)
+        t1 = time.perf_counter()
+        upd, n_inside = robot_map.observe_scan(sc, frame, at, interior)
+        timings["sensing"] += t1 - t0
+        timings["mapping"] += time.perf_counter() - t1
+        return sc, upd, n_inside
 
 
 class RayTraversalMapper(Mapper):
     """Thin rays in cell units and the public code's two-pass rule (:mod:`darepro.sim.ray_mapping`).
 
     The start cell is observed like any other. The scan is written into the grid while it
-    is taken (:meth:`~darepro.sim.ray_mapping.RayMapper.observe`); :meth:`integrate` updates
-    the map's derived layers.
+    is taken (:meth:`~darepro.sim.ray_mapping.RayMapper.observe`); the map's derived layers are
+    updated after it.
     """
 
     def __init__(self, sensor: RaySensor, frame: GridFrame, max_range_m: float) -> None:
         self._mapper = RayMapper(sensor, frame, max_range_m)
-        self._last: RayUpdate | None = None
 
-    def scan(self, grid: NDArray[np.uint8], at: tuple[int, int], pos: Point) -> Scan:
-        """Cast the rays and write them into ``grid`` (:meth:`RayMapper.observe`)."""
-        sc, self._last = self._mapper.observe(grid, pos[0], pos[1])
-        return sc
+    def observe(
+        self,
+        robot_map: RobotMap,
+        at: tuple[int, int],
+        pos: Point,
+        interior: NDArray[np.bool_],
+        timings: dict[str, float],
+    ) -> tuple[Scan, MapUpdate, int]:
+        """Cast the rays, write them into the grid and update the map's derived layers.
 
-    def integrate(
-        self, robot_map: RobotMap, at: tuple[int, int], interior: NDArray[np.bool_]
-    ) -> tuple[MapUpdate, int]:
-        """Update the map's derived layers (:meth:`RobotMap.observe_rays`)."""
-        assert self._last is not None, "scan before integrate"
-        upd = robot_map.observe_rays(self._last, at)
-        return upd, upd.n_known_in(interior)
+        :meth:`RayMapper.observe` writes the grid, :meth:`RobotMap.observe_rays` the layers.
+        """
+        t0 = time.perf_counter()
+        sc, rays = self._mapper.observe(robot_map.grid, pos[0], pos[1])
+        t1 = time.perf_counter()
+        upd = robot_map.observe_rays(rays, at)
+        n_inside = upd.n_known_in(interior)
+        timings["sensing"] += t1 - t0
+        timings["mapping"] += time.perf_counter() - t1
+        return sc, upd, n_inside
 
 
 class MappingRule:
