@@ -312,7 +312,7 @@ def contradictions(ratios: pd.DataFrame, conn: pd.DataFrame, study: Study) -> li
                     out.append(
                         f"{where} is {word} than {_label(study.baseline)} on most "
                         f"{family_noun(f)} but not on every one ({other} of {int(r['maps'])} "
-                        f"are {'shorter' if longer else 'longer'})"
+                        f"{'is' if other == 1 else 'are'} {'shorter' if longer else 'longer'})"
                     )
                 elif verdict != "every map":
                     out.append(
