@@ -78,6 +78,26 @@ def test_the_readme_result_table_is_the_committed_table_one():
     assert sorted(got) == sorted(want)
 
 
+def test_the_readme_quotes_the_committed_study():
+    answer = (ROOT / "results" / "study" / "STUDY.md").read_text(encoding="utf-8")
+    first = answer.split("\n\n")[1].split(";")[0]  # the paper protocol's DA sentence
+    readme = " ".join(README.read_text(encoding="utf-8").split())
+    assert f'"{first}"' in readme
+    design = yaml.safe_load((ROOT / "results" / "study" / "design.yaml").read_text())["study"]
+    maps = sum(f["maps"] for f in design["families"].values())
+    assert f"committed run of {maps} maps, {design['starts']} starts each" in readme
+    assert "within no family does its gain rise with the maps' loops per 100 m²" in readme
+    with open(ROOT / "results" / "study" / "tables" / "connectivity.csv", newline="") as fh:
+        rows = [
+            r
+            for r in csv.DictReader(fh)
+            if r["planner"] == "da"
+            and r["measure"] == "loops_per_100m2"
+            and r["family"] != "(pooled)"
+        ]
+    assert rows and not [r for r in rows if float(r["rho_ci_low"]) > 0]  # none rises
+
+
 def test_the_readme_speed_table_is_the_benchmarks_pages_measurement():
     """The README's public-code timings are the per-planner lines the benchmarks page quotes
     (bench_conformance.py's output), rounded, so the two pages cannot drift apart."""

@@ -5,7 +5,7 @@
 # is darepro.study, the rules workflow/rules/study.smk, the results RESULTS/study/.
 #
 # Sized from measured CPU time per episode (benchmarks/bench_study.py, docs/benchmarks.md
-# "The map study"): about 6,900 CPU seconds, under an hour on 2 cores.
+# "The map study"): about 6,900 CPU seconds; from a fresh clone it ran in 66 minutes on 2 cores.
 study:
   families:                 # name -> generated maps, or a folder of map files (docs/workflow.md)
     office: {generator: office, maps: 100, first_seed: 1}   # seeds 1..100; seed 0 is maps/office.csv
