@@ -13,7 +13,8 @@ virtual environment serves both). The pairs alternate A B, B A, A B, ... so that
 in the machine's load falls on both sides. Rows are read from the scripts' own output
 (``bench_episodes.py``'s table rows, ``bench_conformance.py``'s per-trace lines); a row's
 result (d_T, or "identical") must be the same on both sides. Prints per row the median CPU
-time of each side and ``A / B``: above 1, B is faster.
+time of each side and ``A / B``: above 1, B is faster; and names the rows under 0.2 s of
+CPU, whose ratios the scripts' 0.01 s resolution makes coarse.
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ import statistics
 import subprocess
 import sys
 from pathlib import Path
+
+COARSE_S = 0.2
+"""Rows below this many CPU seconds: the 0.01 s the scripts print is 5% or more of them."""
 
 EPISODE_ROW = re.compile(r"^\| (\S+) \| (\d+) \| ([\d.]+) \| \d+ \| \d+ \| ([\d.]+) \| ([\d.]+) \|")
 TRACE_ROW = re.compile(r"^(\S+-\S+-\d+)\s+(\S+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s")
@@ -84,6 +88,7 @@ def main() -> int:
     head = f"{'row':<16} {'result':>12} {'A CPU s':>9} {'B CPU s':>9} {'A / B':>7}"
     print(f"{head}   (each run's A / B)")
     worst = float("inf")
+    coarse = []
     for key in keys:
         results = {r[key][0] for side in runs.values() for r in side if key in r}
         if len(results) != 1:
@@ -92,12 +97,19 @@ def main() -> int:
         b = [r[key][2] for r in runs["B"]]
         ratio = statistics.median(a) / statistics.median(b)
         worst = min(worst, ratio)
+        if min(statistics.median(a), statistics.median(b)) < COARSE_S:
+            coarse.append(key)
         each = " ".join(f"{x / y:.3f}" for x, y in zip(a, b, strict=True))
         print(
             f"{key:<16} {results.pop():>12} {statistics.median(a):>9.2f} "
             f"{statistics.median(b):>9.2f} {ratio:>7.3f}   ({each})"
         )
     print(f"smallest A / B: {worst:.3f}")
+    if coarse:
+        print(
+            f"under {COARSE_S} s of CPU, where the scripts' 0.01 s steps are 5% or more of a "
+            f"ratio: {', '.join(coarse)}"
+        )
     return 0
 
 
