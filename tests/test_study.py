@@ -86,6 +86,22 @@ def test_a_family_set_to_null_is_left_out():
         study_design(doc)
 
 
+def test_a_planner_or_protocol_set_to_null_is_left_out():
+    doc = section()
+    doc["runs"]["paper"]["ig"] = None
+    s = study_design(doc)
+    assert ("paper", "ig") not in {(r.protocol_name, r.planner) for r in s.runs}
+    assert ("public_code", "nf") in {(r.protocol_name, r.planner) for r in s.runs}
+    doc["runs"]["public_code"] = None
+    assert {r.protocol_name for r in study_design(doc).runs} == {PAPER}
+    doc["runs"]["paper"] = {"nf": None, "da": None}
+    with pytest.raises(ConfigError, match=r"study\.runs\.paper: every planner is left out"):
+        study_design(doc)
+    doc["runs"]["paper"] = None
+    with pytest.raises(ConfigError, match="every protocol is left out"):
+        study_design(doc)
+
+
 @pytest.mark.parametrize(
     ("runs", "match"),
     [

@@ -1,7 +1,7 @@
 # The map study (snakemake --cores 2 study): is distance advantage shorter than nearest
 # frontier map after map, and does its gain grow with the map's connectivity? Loaded after
-# workflow/config.yaml; a --configfile is merged on top (mappings merge, lists replace, a
-# family set to null is left out). Validated against schemas/study.schema.yaml; the design
+# workflow/config.yaml; a --configfile is merged on top (mappings merge, lists replace; a
+# family, a protocol or a planner set to null is left out). Validated against schemas/study.schema.yaml; the design
 # is darepro.study, the rules workflow/rules/study.smk, the results RESULTS/study/.
 #
 # Sized from measured CPU time per episode (benchmarks/bench_study.py, docs/benchmarks.md

@@ -348,8 +348,13 @@ def study_design(
         raise ConfigError("study.families: every family is left out; expected at least one")
     baseline = str(section.get("baseline", "nf"))
     runs = []
-    for protocol, planners in section["runs"].items():
+    for protocol, given in section["runs"].items():
+        if given is None:  # a protocol of the defaults left out by a later config file
+            continue
         where = f"study.runs.{protocol}"
+        planners = {p: n for p, n in given.items() if n is not None}  # null: left out
+        if not planners:
+            raise ConfigError(f"{where}: every planner is left out; expected at least one")
         path = protocol_file(str(protocol), root) if root is not None else None
         if path is not None and not path.is_file():
             raise ConfigError(
@@ -374,6 +379,8 @@ def study_design(
                     f"{where}.{planner}: {n} maps, more than the baseline {baseline}'s "
                     f"{base_n}; expected at most {base_n} (every map compared needs both)"
                 )
+    if not runs:
+        raise ConfigError("study.runs: every protocol is left out; expected at least one")
     record = section.get("record", {})
     return Study(
         families=tuple(families),

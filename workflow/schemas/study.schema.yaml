@@ -50,16 +50,20 @@ properties:
     minProperties: 1
     description: >
       protocol (paper, or NAME for protocols/NAME.yaml) -> planner -> the number of maps of
-      each family it runs on (the first ones), or all
+      each family it runs on (the first ones), or all; a planner or a protocol set to null
+      is left out (a later config file removes one of the defaults' runs so)
     propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
     additionalProperties:
-      type: object
-      minProperties: 1
-      propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
-      additionalProperties:
-        oneOf:
-          - {type: integer, minimum: 1}
-          - {const: all}
+      oneOf:
+        - type: "null"
+        - type: object
+          minProperties: 1
+          propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
+          additionalProperties:
+            oneOf:
+              - {type: "null"}
+              - {type: integer, minimum: 1}
+              - {const: all}
   maps_per_job:
     type: integer
     minimum: 1
