@@ -9,7 +9,7 @@ from darepro.grid import FREE, OCCUPIED
 from darepro.sim.episode import run_episode
 from darepro.sim.lidar import first_ray_angle, scan
 from darepro.sim.mapping import footprint
-from darepro.sim.robot_map import RobotMap
+from darepro.sim.robot_map import MapUpdate, RobotMap
 from darepro.world import load_world
 from darepro.world.starts import start_cells
 from oracles import check_consistent
@@ -84,3 +84,15 @@ def test_a_hit_inside_a_free_cell_raises_on_both_paths():
             else:
                 m.observe(footprint(sc, w.frame, m.grid), start)
         assert m.grid[wall] == FREE and not (m.grid == OCCUPIED).any()
+
+
+@pytest.mark.parametrize(
+    ("free", "occupied", "turned"),
+    [(0, 0, None), (0, 0, 0), (1, 0, None), (0, 2, None), (0, 0, 1), (3, 1, 2)],
+)
+def test_a_map_update_has_changed_exactly_when_it_changed_cells(free, occupied, turned):
+    def cells(n):
+        return np.zeros((n, 2), dtype=np.int64)
+
+    upd = MapUpdate(cells(free), cells(occupied), 0, None if turned is None else cells(turned))
+    assert upd.changed == (upd.n_changed > 0) == (free + occupied + (turned or 0) > 0)

@@ -75,6 +75,16 @@ class MapUpdate:
         extra = 0 if self.turned_occupied is None else int(self.turned_occupied.shape[0])
         return self.n_new_known + extra
 
+    @property
+    def changed(self) -> bool:
+        """Whether any cell's state changed (``n_changed > 0``; the drivers ask at every step)."""
+        turned = self.turned_occupied
+        return (
+            self.new_free.shape[0] > 0
+            or self.new_occupied.shape[0] > 0
+            or (turned is not None and turned.shape[0] > 0)
+        )
+
 
 class RobotMap:
     """Occupancy grid of the robot with frontier, unobservable and wall-penalty layers.

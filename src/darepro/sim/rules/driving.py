@@ -210,10 +210,7 @@ class CellDriver(Driver):
 
     def replan(self, cell: Cell, goal: Cell, upd: MapUpdate, frontier: NDArray[np.bool_]) -> bool:
         """At the goal, after a change, or when the goal is no frontier any more."""
-        # MapUpdate.n_changed written out: this runs at every step
-        turned = upd.turned_occupied
-        changed = upd.n_new_known > 0 or (turned is not None and turned.shape[0] > 0)
-        return cell == goal or changed or not frontier[goal]
+        return cell == goal or upd.changed or not frontier[goal]
 
 
 class SightDriver(Driver):
@@ -243,7 +240,7 @@ class SightDriver(Driver):
 
     def replan(self, cell: Cell, goal: Cell, upd: MapUpdate, frontier: NDArray[np.bool_]) -> bool:
         """At the last waypoint, or at the first scan that changes any cell."""
-        return not self._waypoints or upd.n_changed > 0 or upd.new_unobservable > 0
+        return not self._waypoints or upd.changed or upd.new_unobservable > 0
 
 
 class MotionRule:
@@ -252,8 +249,6 @@ class MotionRule:
     name = ""
     needs_sight = False
     """Whether the robot needs the thin-ray lidar's line-of-sight test to move."""
-    scans_at_centres = False
-    """Whether every scan is taken from the centre of the robot's cell."""
 
     def scan_point(self, frame: GridFrame, at: Cell, pos: Point) -> NDArray[np.float64]:
         """Where a scan is taken, metres: the robot in cell ``at``, at ``pos`` (cell units)."""
@@ -272,7 +267,6 @@ class CellMotion(MotionRule):
     """The paper protocol's: one cell per step, a scan at every cell centre."""
 
     name = "cells"
-    scans_at_centres = True
 
     def scan_point(self, frame: GridFrame, at: Cell, pos: Point) -> NDArray[np.float64]:
         """Return the centre of cell ``at``."""

@@ -123,7 +123,6 @@ class CertifiedMapper(Mapper):
         self.sensor = sensor
         self.theta0 = theta0
         self.scan_point = motion.scan_point
-        self.at_centres = motion.scans_at_centres
 
     def start(self, robot_map: RobotMap, cell: tuple[int, int], interior: NDArray[np.bool_]) -> int:
         """Mark the start cell free: the robot knows the cell it stands in."""
@@ -144,11 +143,10 @@ class CertifiedMapper(Mapper):
         written by :meth:`RobotMap.observe_scan`.
         """
         t0 = time.perf_counter()
-        frame = self.frame
-        xy = frame.center_of(at) if self.at_centres else self.scan_point(frame, at, pos)
+        xy = self.scan_point(self.frame, at, pos)
         sc = scan(self.index, xy, self.theta0, self.sensor)
         t1 = time.perf_counter()
-        upd, n_inside = robot_map.observe_scan(sc, frame, at, interior)
+        upd, n_inside = robot_map.observe_scan(sc, self.frame, at, interior)
         timings["sensing"] += t1 - t0
         timings["mapping"] += time.perf_counter() - t1
         return sc, upd, n_inside
