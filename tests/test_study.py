@@ -21,6 +21,7 @@ from scipy import stats as sps
 
 from darepro.analysis import study as st
 from darepro.analysis.study_report import MIN_TREND_MAPS, majority, study_markdown, trend
+from darepro.analysis.table_text import frame_csv
 from darepro.cli import main
 from darepro.errors import ConfigError
 from darepro.study import (
@@ -470,11 +471,11 @@ def test_committed_study_tables_follow_from_its_episodes():
     assert len(episodes) == study.episodes
     info = st.read_table(STUDY_DIR / "tables" / "map_info.csv")
     maps = st.maps_table(episodes, study)
-    assert st.frame_csv(maps) == (STUDY_DIR / "tables" / "maps.csv").read_text()
+    assert frame_csv(maps) == (STUDY_DIR / "tables" / "maps.csv").read_text()
     ratios = st.ratios_table(maps, study, samples, seed)
-    assert st.frame_csv(ratios) == (STUDY_DIR / "tables" / "ratios.csv").read_text()
+    assert frame_csv(ratios) == (STUDY_DIR / "tables" / "ratios.csv").read_text()
     conn = st.connectivity_table(maps, info, study, samples, seed)
-    assert st.frame_csv(conn) == (STUDY_DIR / "tables" / "connectivity.csv").read_text()
+    assert frame_csv(conn) == (STUDY_DIR / "tables" / "connectivity.csv").read_text()
 
 
 def test_committed_design_is_a_config_file_of_the_workflow():

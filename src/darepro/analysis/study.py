@@ -396,11 +396,6 @@ def connectivity_table(
     return pd.DataFrame(rows)
 
 
-def frame_csv(frame: pd.DataFrame) -> str:
-    """Return a table as CSV text: full float precision, newline line ends, no index."""
-    return frame.to_csv(index=False, lineterminator="\n")
-
-
 def two_decimals(x: float) -> str:
     """Return ``x`` with two decimals, without a minus sign on zero (a rank correlation).
 
@@ -412,7 +407,10 @@ def two_decimals(x: float) -> str:
 
 
 def read_table(path: str | Path) -> pd.DataFrame:
-    """Read a table written by :func:`frame_csv` (empty text cells read as ``""``)."""
+    """Read a table written by :func:`~darepro.analysis.table_text.frame_csv`.
+
+    Empty text cells read as ``""``.
+    """
     frame = pd.read_csv(path, keep_default_na=False, na_values=[""])
     for column in ("note", "source"):
         if column in frame:

@@ -49,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from darepro.analysis.study_cost import cost_markdown, cost_table
     from darepro.analysis.study_figures import write_figures
     from darepro.analysis.study_report import study_markdown
+    from darepro.analysis.table_text import frame_csv
     from darepro.experiments import DA
     from darepro.output_paths import Output, check_outputs
     from darepro.outputs import write_text_atomic
@@ -59,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     check_outputs([Output("--out", out / n) for n in names], [args.config])
     if args.cost:
         cost = cost_table(args.study_dir, study)
-        write_text_atomic(out / "cost.csv", st.frame_csv(cost))
+        write_text_atomic(out / "cost.csv", frame_csv(cost))
         write_text_atomic(out / "cost.md", cost_markdown(cost, study))
         print(f"wrote {out / 'cost.csv'}, {out / 'cost.md'}")
         return 0
@@ -76,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         "connectivity": conn,
     }
     for name, frame in tables.items():
-        write_text_atomic(out / "tables" / f"{name}.csv", st.frame_csv(frame))
+        write_text_atomic(out / "tables" / f"{name}.csv", frame_csv(frame))
     # the design beside the report it produced (config.yaml itself is not committed)
     write_text_atomic(out / "design.yaml", Path(args.config).read_text(encoding="utf-8"))
     # the report is written from the tables as read back, as a test regenerates it
