@@ -25,6 +25,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from ports import free_ports
+
 CONF = Path("/etc/slurm/slurm.conf")
 MARK = "# darepro's one-node test cluster (tests/slurm_cluster.py); removed when it stops"
 DAEMONS = ("munged", "slurmctld", "slurmd")
@@ -47,19 +49,6 @@ def missing() -> str | None:
     if os.geteuid() != 0:
         return "the one-node SLURM cluster's daemons run as root (SlurmUser=root)"
     return None
-
-
-def _free_ports(n: int) -> list[int]:
-    socks = []
-    try:
-        for _ in range(n):
-            s = socket.socket()
-            s.bind(("127.0.0.1", 0))
-            socks.append(s)
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 def _memory_mb() -> int:
@@ -204,7 +193,7 @@ def one_node_cluster(work: Path) -> Iterator[dict[str, str]]:
         if CONF.exists() and not CONF.read_text(errors="replace").startswith(MARK):
             raise ClusterError(f"{CONF} exists and was not written by this test; not replaced")
         CONF.write_text(
-            slurm_conf(work, host, os.cpu_count() or 1, _memory_mb() * 8 // 10, _free_ports(2))
+            slurm_conf(work, host, os.cpu_count() or 1, _memory_mb() * 8 // 10, free_ports(2))
         )
         munged = _start_munged()
         started: list[Path] = []

@@ -8,7 +8,6 @@ logs ``steps + 1`` records on the ``step`` timeline, numbered 0 (the scan at the
 import itertools
 import math
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -41,6 +40,7 @@ from darepro.recording import (
 from darepro.sim.episode import Episode
 from darepro.sim.planners import planner_names, register_planner
 from darepro.world.mapfile import write_segments
+from ports import free_ports
 
 
 class Recording:
@@ -512,15 +512,9 @@ def test_view_rejects_a_missing_recording(tmp_path, capsys):
     assert "no such recording" in capsys.readouterr().err
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_web_viewer_listens_on_localhost_only(nf_room):
     *_, path = nf_room
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_ports(2)
     proc = subprocess.Popen(
         viewer_command(path, web=True, port=port, grpc_port=grpc),
         stdout=subprocess.DEVNULL,

@@ -28,6 +28,7 @@ from darepro.cli.view import (
 )
 from darepro.recording import RecordingError
 from darepro.world.mapfile import write_segments
+from ports import free_port, free_ports
 
 
 @pytest.fixture(scope="module")
@@ -40,12 +41,6 @@ def recording(tmp_path_factory):
     args = ["episode", "--map", str(room), "--out", str(tmp / "ep"), "--record", str(rrd)]
     assert main([*args, "--quiet"]) == 0
     return rrd
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _listener(port=0):
@@ -117,7 +112,7 @@ def test_display_detection():
 
 
 def test_without_a_display_the_web_viewer_is_served(recording):
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_ports(2)
     proc = _start_view(
         [str(recording), "--port", str(port), "--grpc-port", str(grpc)], _headless_env()
     )
@@ -132,7 +127,7 @@ def test_without_a_display_the_web_viewer_is_served(recording):
 
 
 def test_a_native_viewer_that_cannot_open_says_what_to_do(recording):
-    grpc = _free_port()
+    grpc = free_port()
     env = _headless_env(DISPLAY=":31999")  # an X display that does not exist
     proc = subprocess.run(
         [sys.executable, "-m", "darepro.cli", "view", str(recording), "--grpc-port", str(grpc)],
@@ -181,7 +176,7 @@ def test_a_viewer_on_the_default_port_is_not_handed_the_recording(recording):
     except OSError as exc:  # already held by another process: just as taken
         assert exc.errno == errno.EADDRINUSE
         held = None
-    port = _free_port()
+    port = free_port()
     proc = _start_view(["--web", str(recording), "--port", str(port)], _headless_env())
     try:
         lines = _read_until(proc, "view: serving")
@@ -225,7 +220,7 @@ def _freed(ports, timeout=10):
 def test_a_stop_signal_stops_the_viewer_server_and_frees_its_ports(recording, sig):
     """``kill PID`` (or Ctrl-C to the PID alone, or a closed terminal) of ``darepro view
     --web``: the rerun server it started stops too, and neither port is held after."""
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_ports(2)
     args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
     proc = _serving(args, _headless_env(), [port, grpc])
     servers = psutil.Process(proc.pid).children(recursive=True)
@@ -244,7 +239,7 @@ def test_a_stop_signal_stops_the_viewer_server_and_frees_its_ports(recording, si
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_the_viewer_server_dies_with_a_killed_darepro_view(recording):
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_ports(2)
     args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
     proc = _serving(args, _headless_env(), [port, grpc])
     servers = psutil.Process(proc.pid).children(recursive=True)
@@ -257,7 +252,7 @@ def test_the_viewer_server_dies_with_a_killed_darepro_view(recording):
 
 
 def test_the_web_viewer_says_to_wait_and_how_to_replay(recording):
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_ports(2)
     args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
     proc = _start_view(args, _headless_env())
     try:
