@@ -532,7 +532,7 @@ def test_study_dry_run_of_the_defaults_names_every_job(tmp_path):
     ("text", "match"),
     [
         ("study: {starts: 2.0}", "study.starts: 2.0; expected an integer"),
-        ("study: {families: {office: {generator: office, maps: 0}}}", "is not valid under any"),
+        ("study: {families: {office: {generator: office, maps: 0}}}", "maps: 0 is less than"),
         ("study: {runs: {paper: {nf: 5, da: all}}}", "study.runs.paper.da: all maps, more than"),
         ("study: {families: {lab: nowhere/}}", "study.families.lab: 'nowhere/' is not a folder"),
     ],

@@ -311,3 +311,34 @@ def test_every_property_of_the_workflow_schemas_is_described():
     for f in files:
         walk(load_yaml(f), f.name)
     assert not bare, f"add a description to {bare}"
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("study:\n  maps_per_jbo: 5\n",
+         "study: unknown key 'maps_per_jbo' (did you mean 'maps_per_job'?)"),
+        ("study:\n  families:\n    office: {generatr: office, maps: 3}\n",
+         "study.families.office: unknown key 'generatr' (did you mean 'generator'?)"),
+        ("study:\n  families:\n    mylab: {path: plans, resolutoin: 0.05}\n",
+         "study.families.mylab: unknown key 'resolutoin' (did you mean 'resolution'?)"),
+        ("study:\n  families:\n    mylab: 5\n",
+         "study.families.mylab: 5; expected null or a string or a mapping {generator, maps, "
+         "first_seed} or a mapping {path, resolution,"),
+        ("study:\n  runs:\n    paper:\n      nf: some\n",
+         "study.runs.paper.nf: 'some'; expected null or an integer >= 1 or 'all'"),
+        ("study:\n  starts: 2.0\n", "study.starts: 2.0; expected an integer"),
+    ],
+)  # fmt: skip
+def test_a_mistake_in_a_study_config_is_one_line_naming_its_file_and_line(tmp_path, text, words):
+    """The study's section is checked as the rest of the config is, before any job."""
+    f = tmp_path / "my-study.yaml"
+    f.write_text(text)
+    line = len(text.splitlines())
+    args = [*SNAKEMAKE, "study", "-n", "--cores", "1", "--configfile", str(f)]
+    proc = subprocess.run(args, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = (proc.stdout + proc.stderr).splitlines()
+    assert proc.returncode != 0
+    assert len(out) <= 3, out  # Snakemake's "Config file ... is extended ..." twice, and ours
+    assert [o for o in out if o.startswith(f"darepro: error: {f}:{line}: {words}")], out
+    assert not (tmp_path / "results").exists()

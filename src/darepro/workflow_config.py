@@ -341,7 +341,41 @@ def check_schema(
     name = where + "".join(f"[{k}]" if isinstance(k, int) else f".{k}" for k in path)
     if error.validator == "additionalProperties" and isinstance(error.instance, Mapping):
         check_keys(error.instance, error.schema, name, files, (*prefix, *path))
-    raise ConfigError(f"{locate(files, (*prefix, *path))}{name}: {clip(error.message, 200)}")
+    where = locate(files, (*prefix, *path))
+    if error.validator in ("oneOf", "anyOf") and isinstance(error.schema, Mapping):
+        kinds = [_resolve(a, schema) for a in error.schema[error.validator]]
+        if isinstance(error.instance, Mapping):  # the mapping it was meant to be, by its keys
+            maps = [k for k in kinds if isinstance(k.get("properties"), Mapping)]
+            if maps:
+                like = max(maps, key=lambda k: len(set(k["properties"]) & set(error.instance)))
+                check_keys(error.instance, like, name, files, (*prefix, *path))
+                check_schema(error.instance, like, name, files, (*prefix, *path))
+        raise ConfigError(
+            f"{where}{name}: {short_repr(error.instance)}; expected "
+            + " or ".join(_kind(k) for k in kinds)
+        )
+    raise ConfigError(f"{where}{name}: {clip(error.message, 200)}")
+
+
+def _kind(schema: Mapping[str, Any]) -> str:
+    """Say in a few words what a value of ``schema`` is (``an integer >= 1``, ``null``).
+
+    >>> _kind({"type": "object", "properties": {"path": {}, "resolution": {}}})
+    'a mapping {path, resolution}'
+    """
+    if "const" in schema:
+        return repr(schema["const"])
+    if "enum" in schema:
+        return "one of " + ", ".join(map(repr, schema["enum"]))
+    kind = schema.get("type")
+    if kind == "object":
+        props = schema.get("properties")
+        return "a mapping {" + ", ".join(props) + "}" if isinstance(props, Mapping) else "a mapping"
+    words = {"null": "null", "string": "a string", "integer": "an integer", "number": "a number"}
+    text = words.get(str(kind), f"a {kind}")
+    if "minimum" in schema:
+        text += f" >= {schema['minimum']}"
+    return text
 
 
 def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".") -> None:

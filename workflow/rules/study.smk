@@ -17,20 +17,22 @@ import math
 from darepro import study as study_plan
 from darepro import study_resources
 from darepro.config import load_yaml
-from darepro.workflow_config import check_numbers
+from darepro.workflow_config import check_keys, check_numbers, check_schema
 
-# as common.smk does for the whole config: floats for integers, NaN, infinity first
+# as common.smk does for the whole config: a misspelt key, a float for an integer, NaN,
+# infinity or a value of the wrong kind is one line naming the file, before any job starts
+_study_schema = load_yaml(ROOT / "workflow" / "schemas" / "study.schema.yaml")
 try:
-    check_numbers(
-        config["study"], load_yaml(ROOT / "workflow" / "schemas" / "study.schema.yaml"), "study"
-    )
+    check_keys(config["study"], _study_schema, "study", _files, ("study",))
+    check_numbers(config["study"], _study_schema, "study", _files, ("study",))
+    check_schema(config["study"], _study_schema, "study", _files, ("study",))
 except DareproError as _exc:
-    raise ValueError(str(_exc)) from None
-validate(config["study"], "../schemas/study.schema.yaml")
+    config_error(_exc)
+validate(config["study"], "../schemas/study.schema.yaml")  # fills in the schema's defaults
 try:  # generators, planners, protocol files and folders as the jobs will use them
     STUDY = study_plan.study_design(config["study"], root=ROOT)
 except DareproError as _exc:
-    raise ValueError(str(_exc)) from None
+    config_error(_exc)
 
 SDIR = f"{RESULTS}/study"
 SRES = config["study"]["resources"]
