@@ -342,3 +342,60 @@ def test_a_mistake_in_a_study_config_is_one_line_naming_its_file_and_line(tmp_pa
     assert len(out) <= 3, out  # Snakemake's "Config file ... is extended ..." twice, and ours
     assert [o for o in out if o.startswith(f"darepro: error: {f}:{line}: {words}")], out
     assert not (tmp_path / "results").exists()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        ("  settings: {max_steps: 200000}\n", "  settings: {max_stepz: 3}\n",
+         "user_experiment.settings: unknown key 'max_stepz' (did you mean 'max_steps'?)"),
+        ("  settings: {max_steps: 200000}\n", "  settings: {grid.cell_sizee_m: 0.2}\n",
+         "user_experiment.settings.grid: unknown key 'cell_sizee_m' (did you mean "
+         "'cell_size_m'?)"),
+        ("  settings: {max_steps: 200000}\n", "  settings: {max_steps: -4}\n",
+         "user_experiment.settings.max_steps: -4 is out of range"),
+        ("{lambda_m: 2.0}", "{lambda_mm: 2.0}",
+         "user_experiment.planners.ig2.params: unknown key 'lambda_mm' (did you mean "
+         "'lambda_m'?)"),
+    ],
+)  # fmt: skip
+def test_a_bad_setting_or_parameter_is_named_with_its_file_and_line(tmp_path, old, new, words):
+    """Settings and parameters are checked as each job builds them; the one at fault is named
+    where it was written, not as the planner label it broke."""
+    text = USER.replace(PLAN_LINE, "")
+    assert old in text
+    text = text.replace(old, new, 1)
+    line = 1 + next(i for i, t in enumerate(text.splitlines()) if new.strip() in t)
+    proc = _dry_run(tmp_path, text, "user_all")
+    out = (proc.stdout + proc.stderr).splitlines()
+    assert proc.returncode != 0 and len(out) <= 3, out
+    assert [
+        o for o in out if o.startswith(f"darepro: error: {tmp_path / 'my.yaml'}:{line}: {words}")
+    ], out
+
+
+def test_a_name_a_planner_file_registers_must_be_given_with_the_file(tmp_path):
+    """Each job is a process of its own: ``{name: farthest}`` would be unknown there, though
+    an earlier entry loaded the file that registers it in the checking process."""
+    (tmp_path / "pl").mkdir()
+    (tmp_path / "pl" / "far_planner.py").write_text(
+        "from darepro.sim.planners import register_planner\n"
+        "from darepro.sim.planners.nearest import nearest_frontier\n\n\n"
+        "@register_planner('farthest')\n"
+        "def farthest(ctx):\n"
+        "    return nearest_frontier(ctx)\n"
+    )
+    entry = "    da: {name: da}\n"
+    text = USER.replace(PLAN_LINE, "").replace(
+        entry, entry + "    far: {name: pl/far_planner.py:farthest}\n    far2: {name: farthest}\n"
+    )
+    proc = _dry_run(tmp_path, text, "user_all")
+    out = (proc.stdout + proc.stderr).splitlines()
+    assert proc.returncode != 0 and len(out) <= 3, out
+    start = f"darepro: error: {tmp_path / 'my.yaml'}:9: user_experiment.planners.far2.name"
+    end = "expected 'pl/far_planner.py:farthest'"
+    assert [o for o in out if o.startswith(start) and o.endswith(end)], out
+    proc = _dry_run(
+        tmp_path, text.replace("{name: farthest}", "{name: pl/far_planner.py:farthest}"), "user_all"
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]

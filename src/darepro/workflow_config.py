@@ -25,6 +25,7 @@ expected:
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -378,18 +379,25 @@ def _kind(schema: Mapping[str, Any]) -> str:
     return text
 
 
-def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".") -> None:
+def check_user_experiment(
+    section: Mapping[str, Any], workdir: str | Path = ".", files: Iterable[str | Path] = ()
+) -> None:
     """Check a (schema-validated) ``user_experiment`` as its jobs will use it.
 
     Maps exist (relative to ``workdir``) and their import options are valid; every planner
     label's planner, parameters and the ``settings`` make a valid episode config, built as
-    ``darepro episode`` builds it from the rule's arguments.
+    ``darepro episode`` builds it from the rule's arguments. A bad parameter or setting is
+    named with the file and line that gave it (``files``, lowest precedence first). A planner
+    name that only a planner file registers is refused: each job is a process of its own,
+    which knows the name only when the entry names the file (``FILE.py:NAME``).
     """
     from darepro.analysis.user_experiment import episode_sets
     from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
+    from darepro.sim.planners import registering_file
     from darepro.sim.setup import Setup
     from darepro.world.raster import RasterOptions
 
+    files = list(files)
     for label, entry in section["maps"].items():
         where = f"user_experiment.maps.{label}"
         path = Path(workdir) / entry["path"]
@@ -412,12 +420,61 @@ def check_user_experiment(section: Mapping[str, Any], workdir: str | Path = ".")
             )
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None
+
+    def build(name: str, sets: list[str], where: str) -> None:
+        cfg = apply_sets(EpisodeConfig(planner=PlannerConfig(name=name)), sets)
+        Setup(cfg, where)  # the planner, its parameters and the protocol's rules
+
     for label, p in section["planners"].items():
         where = f"user_experiment.planners.{label}"
-        cfg = EpisodeConfig(planner=PlannerConfig(name=p["name"]))
+        sets = episode_sets(section, label)
         try:
-            cfg = apply_sets(cfg, episode_sets(section, label))
-            Setup(cfg, where)  # the planner, its parameters and the protocol's rules
+            build(p["name"], sets, where)
         except DareproError as exc:
-            text = str(exc).replace("config (--set)", f"{where} with user_experiment.settings")
-            raise ConfigError(text if text.startswith(where) else f"{where}: {text}") from None
+            raise _setting_error(section, label, sets, exc, build, files) from None
+        file = registering_file(p["name"])
+        if file is not None and ".py:" not in p["name"]:
+            ref = f"{os.path.relpath(file, Path(workdir).resolve())}:{p['name']}"
+            raise ConfigError(
+                f"{locate(files, ('user_experiment', 'planners', label, 'name'))}{where}.name: "
+                f"{p['name']!r} is registered by the planner file {file}, which a job loads "
+                f"only when it is named; expected {ref!r}"
+            )
+
+
+def _setting_error(
+    section: Mapping[str, Any],
+    label: str,
+    sets: list[str],
+    exc: DareproError,
+    build: Any,
+    files: list[str | Path],
+) -> ConfigError:
+    """Name the parameter or setting that alone makes planner ``label``'s config fail.
+
+    ``sets`` are :func:`~darepro.analysis.user_experiment.episode_sets`: the planner's
+    ``params`` first, then the section's ``settings``, in order.
+    """
+    where = f"user_experiment.planners.{label}"
+    params = list(section["planners"][label].get("params") or {})
+    name = section["planners"][label]["name"]
+    try:
+        build(name, [], where)
+    except DareproError:  # the planner itself, not one of its settings
+        sets = []
+    for item in sets:
+        key = item.split("=", 1)[0]
+        try:
+            build(name, [item], where)
+        except DareproError as alone:
+            if key.startswith("planner.params.") and key[15:] in params:
+                keys: tuple[str | int, ...] = ("planners", label, "params", key[15:])
+                text = str(alone).replace(f"{where}.planner.params", f"{where}.params")
+            else:
+                keys = ("settings", key)
+                text = str(alone).replace("config (--set)", "user_experiment.settings")
+                text = text.replace(f"{where}.planner.params", "user_experiment.settings")
+            return ConfigError(f"{locate(files, ('user_experiment', *keys), key=True)}{text}")
+    text = str(exc).replace("config (--set)", f"{where} with user_experiment.settings")
+    text = text if text.startswith(where) else f"{where}: {text}"
+    return ConfigError(f"{locate(files, ('user_experiment', 'planners', label))}{text}")

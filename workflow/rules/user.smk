@@ -17,7 +17,7 @@ if "user_experiment" in config:
     UDIR = f"{RESULTS}/user/{UX['name']}"
     USTARTS = list(range(UX["starts"]))
     try:  # maps that exist, planners, parameters and settings as the jobs will use them
-        check_user_experiment(UX)
+        check_user_experiment(UX, files=_files)
     except DareproError as _exc:
         config_error(_exc)
     if UX.get("baseline", next(iter(UX["planners"]))) not in UX["planners"]:

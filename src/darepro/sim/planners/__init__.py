@@ -44,6 +44,7 @@ import re
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from importlib import metadata
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from darepro.config import EpisodeConfig, PlannerConfig, from_mapping, to_mapping
@@ -448,7 +449,9 @@ def get_planner(name: str) -> PlannerSpec:
         return _load_reference(name)
     if _NAME.fullmatch(name) and _load_entry_point(name):
         return _REGISTRY[name]
-    raise UnknownNameError("planner", name, planner_names()) from None
+    unknown = UnknownNameError("planner", name, planner_names())
+    unknown.args = (f"{unknown}, or path/to/file.py:NAME for a planner in a file",)
+    raise unknown from None
 
 
 def _load_reference(ref: str) -> PlannerSpec:
@@ -541,6 +544,8 @@ def _load_file_reference(ref: str) -> PlannerSpec:
 
         raise ConfigError(raised_message(ref, exc, f"while {file} was imported", (path,))) from exc
     mine = {n: s for n, s in _REGISTRY.items() if getattr(s.fn, "__module__", None) == stem}
+    for n in mine:
+        _FILE_OF.setdefault(n, path)
     if callable(getattr(module, name, None)):
         spec = _load_reference(f"{stem}:{name}")  # the function (the module is imported)
     elif name in mine:
@@ -557,6 +562,19 @@ def _load_file_reference(ref: str) -> PlannerSpec:
     spec = dataclasses.replace(spec, name=ref)
     _REGISTRY[ref] = spec
     return spec
+
+
+_FILE_OF: dict[str, Path] = {}
+"""Planner names registered by a planner file (``path/to/file.py:NAME``), and the file."""
+
+
+def registering_file(name: str) -> Path | None:
+    """Return the planner file that registered ``name`` in this process, if one did.
+
+    Another process knows such a name only once the file is named there too
+    (``FILE.py:name``): a workflow job is such a process.
+    """
+    return _FILE_OF.get(name)
 
 
 def _entry_points() -> dict[str, metadata.EntryPoint]:
