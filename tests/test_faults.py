@@ -33,7 +33,7 @@ from PIL import Image
 
 from darepro import address_space, outputs
 from darepro.cli import main
-from darepro.config import MAX_NESTING, EpisodeConfig
+from darepro.config import MAX_CONFIG_BYTES, MAX_NESTING, EpisodeConfig
 from darepro.errors import MapFileError, OutputError
 from darepro.output_paths import Output, check_outputs
 from darepro.outputs import Staged, claim, live_and_dead, write_files
@@ -733,6 +733,57 @@ def test_a_4096_pixel_square_image_over_the_limit_is_refused_before_decoding(
     ):
         read_raster(path, RasterOptions(resolution_m=0.05))
     assert time.perf_counter() - t0 < 1.0
+
+
+def _special_inputs(tmp_path: Path) -> dict[str, Path]:
+    """Input names that point at a FIFO and at devices: no size to check, no end to read."""
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)
+    links = {"zero.csv": "/dev/zero", "random.csv": "/dev/urandom", "zero.yaml": "/dev/zero"}
+    out = {"fifo.csv": fifo}
+    for name, target in links.items():
+        (tmp_path / name).symlink_to(target)
+        out[name] = tmp_path / name
+    return out
+
+
+@pytest.mark.parametrize("name", ["fifo.csv", "zero.csv", "random.csv", "zero.yaml"])
+def test_a_map_that_is_a_fifo_or_a_device_is_refused_at_once(tmp_path, capsys, name):
+    path = _special_inputs(tmp_path)[name]
+    t0 = time.perf_counter()
+    rc, _, err = run_cli(capsys, "map-info", path)
+    assert rc == 2 and time.perf_counter() - t0 < 5.0
+    kind = "a FIFO (named pipe)" if name.startswith("fifo") else "a character device"
+    assert one_error_line(err).endswith(f"cannot read map file: is {kind}, not a regular file")
+
+
+def test_a_config_starts_file_or_image_that_is_a_device_is_refused_at_once(tmp_path, capsys):
+    special = _special_inputs(tmp_path)
+    rc, _, err = run_cli(
+        capsys, "episode", "--map", MAZE, "--config", special["zero.yaml"], "--out", tmp_path / "o"
+    )
+    assert rc == 2 and "cannot read config file: is a character device" in one_error_line(err)
+    m = write(tmp_path / "room.csv", MAZE.read_text())
+    (tmp_path / "room.starts.csv").symlink_to("/dev/zero")
+    rc, _, err = run_cli(capsys, "episode", "--map", m, "--out", tmp_path / "o")
+    assert rc == 2 and "cannot read start locations: is a character device" in one_error_line(err)
+    y = write(
+        tmp_path / "plan.yaml",
+        "image: /dev/zero\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    rc, _, err = run_cli(capsys, "map-info", y)
+    assert rc == 2 and "cannot read the image: is a character device" in one_error_line(err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_config_file_over_its_bound_is_refused_before_it_is_parsed(tmp_path, capsys):
+    big = write(tmp_path / "big.yaml", "seed: 1\n" + ("# " + "x" * 98 + "\n") * 11_000)
+    assert big.stat().st_size > MAX_CONFIG_BYTES
+    t0 = time.perf_counter()
+    rc, _, err = run_cli(capsys, "episode", "--map", MAZE, "--config", big, "--out", tmp_path / "o")
+    assert rc == 2 and time.perf_counter() - t0 < 5.0
+    assert f"cannot read config file: larger than {MAX_CONFIG_BYTES} bytes" in one_error_line(err)
 
 
 @pytest.mark.limits

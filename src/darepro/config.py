@@ -22,6 +22,7 @@ from typing import Any, TypeVar
 import yaml
 
 from darepro.errors import ConfigError, clip, did_you_mean, short_repr
+from darepro.inputs import read_text
 
 T = TypeVar("T")
 _SAME: Any = object()
@@ -597,6 +598,10 @@ def to_mapping(config: Any) -> Any:
     return config
 
 
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest YAML file :func:`load_yaml` reads (a config is a few kilobytes; parsing takes
+about 0.4 s a megabyte, so a larger one is refused before it is parsed)."""
+
 MAX_NESTING = 100
 """Deepest nesting of mappings and sequences a YAML or JSON input may have (a config
 nests three levels): deeper is refused before it is built, since building it (and
@@ -685,7 +690,7 @@ def load_yaml(path: str | Path) -> Any:
     """
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_text(p, MAX_CONFIG_BYTES)
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{p}: not a text file (byte {exc.start} is not UTF-8)") from None
     except OSError as exc:

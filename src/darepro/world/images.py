@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 
 from darepro.config import GridConfig
 from darepro.errors import MapFileError, clip, short_repr
+from darepro.inputs import check_regular
 
 IMPORT_BYTES_PER_PIXEL = 48
 """Memory, bytes, that turning one pixel into walls takes at its peak
@@ -90,8 +91,11 @@ def read_image(
     shown = clip(str(image), 120)
     where = name if str(image) == name else f"{name}: image {shown}"
     try:
-        if not image.is_file():
+        if not image.exists():
             raise MapFileError(where, None, "image file not found")
+        if image.is_dir():
+            raise MapFileError(where, None, "is a directory; expected an image file")
+        check_regular(image)
         with image.open("rb") as f:
             head = f.read(64)
     except OSError as exc:

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
 from darepro.errors import MapFileError, short_repr
+from darepro.inputs import read_text
 from darepro.outputs import write_text_atomic
 
 NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
@@ -175,7 +176,7 @@ def read_segments(path: str | Path) -> WallMap:
                 f"{size} bytes; expected a map file of at most {MAX_MAP_BYTES >> 20} MiB "
                 f"({MAX_SEGMENTS} segments)",
             )
-        text = p.read_text(encoding="utf-8")
+        text = read_text(p, MAX_MAP_BYTES)
     except FileNotFoundError:
         raise MapFileError(str(p), None, "no such map file") from None
     except IsADirectoryError:

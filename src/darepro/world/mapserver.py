@@ -49,6 +49,7 @@ import yaml
 from numpy.typing import NDArray
 
 from darepro.errors import ConfigError, MapFileError, clip, did_you_mean, short_repr
+from darepro.inputs import check_regular
 from darepro.world.images import os_reason
 
 OCCUPIED = np.int8(100)
@@ -189,6 +190,8 @@ def read_map_yaml(p: Path) -> dict[str, Any]:
 
     try:
         size = p.stat().st_size
+        if not p.is_dir():
+            check_regular(p)
     except FileNotFoundError:
         raise MapFileError(str(p), None, "no such map file") from None
     except OSError as exc:

@@ -23,12 +23,16 @@ from skimage.graph import MCP_Geometric
 from skimage.measure import label
 
 from darepro.errors import MapFileError, StartLocationError, short_repr
+from darepro.inputs import read_text
 from darepro.outputs import write_text_atomic
 from darepro.world.mapfile import MAX_COORDINATE_M, parse_number, text_lines
 from darepro.world.truth import World
 
 N_STARTS = 10
 """Start locations per environment (paper, Section VI)."""
+
+MAX_STARTS_BYTES = 1 << 20
+"""Largest start-location file read (one ``x_m,y_m`` line a start: some 50,000 starts)."""
 
 
 def starts_path_for(map_path: str | Path) -> Path:
@@ -113,7 +117,7 @@ def read_starts(path: str | Path, world: World) -> NDArray[np.int64]:
     """
     p = Path(path)
     try:
-        lines = text_lines(p.read_text(encoding="utf-8"))
+        lines = text_lines(read_text(p, MAX_STARTS_BYTES))
     except UnicodeDecodeError as exc:
         raise MapFileError(
             str(p), None, f"not a text file (byte {exc.start} is not UTF-8); expected x_m,y_m lines"
