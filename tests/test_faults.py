@@ -962,6 +962,30 @@ def test_os_exit_in_a_plugin_never_ends_an_episode_with_exit_0_and_no_result(tmp
         assert proc.returncode == 2, proc.stderr
         assert want in one_error_line(proc.stderr)
         assert not (tmp_path / "o" / "result.json").exists()
-    # the thread's exit skipped the clean-up: its staged file is a dead run's, swept next
-    _, dead = live_and_dead(tmp_path / "o" / "result.json")
-    assert len(dead) == 1
+    # the thread's exit runs no finally: its staged files are discarded before it ends
+    assert not (tmp_path / "o").exists()
+    proc = darepro(
+        *("episode", "--map", tmp_path / "box.csv", "--start-at", "1,1", "--quiet"),
+        *("--planner", "leaver:thread_exit", "--out", tmp_path / "o"),
+        *("--record", tmp_path / "r.rrd"),
+        env=env,
+    )
+    assert proc.returncode == 2 and "in thread" in one_error_line(proc.stderr)
+    assert not (tmp_path / "o").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no .part
+
+
+def test_an_atexit_hook_that_calls_os_exit_leaves_the_commands_status_and_one_line(tmp_path):
+    """``atexit.register(os._exit, 0)`` in a plugin that then raises: exit status 2 and the
+    planner's one line, no "Exception ignored in atexit callback" traceback after it."""
+    write(tmp_path / "hooked.py", "import atexit, os\natexit.register(os._exit, 0)\n\n\n"
+          "def plan(ctx):\n    raise ValueError('boom')\n")  # fmt: skip
+    write(tmp_path / "box.csv", BOX)
+    for argv in (
+        ("episode", "--map", tmp_path / "box.csv", "--start-at", "1,1", "--quiet",
+         "--planner", tmp_path / "hooked.py:plan", "--out", tmp_path / "o"),
+        ("check-planner", f"{tmp_path / 'hooked.py'}:plan"),
+    ):  # fmt: skip
+        proc = darepro(*argv)
+        assert proc.returncode == 2, proc.stderr
+        assert "raised ValueError at step 0: boom" in one_error_line(proc.stderr)

@@ -205,6 +205,7 @@ class Staged:
             raise self.error("cannot create", exc) from None
         self._lock = fd
         _lock_new_file(fd)
+        _STAGED.add(self)
 
     def _make_parents(self) -> None:
         missing = []
@@ -240,6 +241,7 @@ class Staged:
             raise self.error("cannot write", exc) from None
         self.committed = True
         self._release()
+        _STAGED.discard(self)
         return self.target
 
     def discard(self) -> None:
@@ -253,6 +255,7 @@ class Staged:
             with contextlib.suppress(OSError):
                 d.rmdir()  # only if empty
         self._made = []
+        _STAGED.discard(self)
 
     def _release(self) -> None:
         if self._lock is not None:
@@ -269,6 +272,20 @@ class Staged:
             self.commit()
         else:
             self.discard()
+
+
+_STAGED: set[Staged] = set()
+"""This process's staged files, neither committed nor discarded yet."""
+
+
+def discard_all() -> None:
+    """Discard every file this process has staged and not committed.
+
+    For a process about to end at once (``os._exit`` from a plugin's thread), which runs no
+    ``finally`` and would otherwise leave its temporary files for the next run to sweep.
+    """
+    for staged in list(_STAGED):
+        staged.discard()
 
 
 def reason(exc: OSError) -> str:

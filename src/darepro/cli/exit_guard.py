@@ -9,7 +9,8 @@ thread, so that the plugin guard reports it as it reports any exception of a pla
 (naming the planner, the step and its frames), and anywhere else the command line ends
 with exit status 2 and one line. A call from another thread of the command prints one
 line and ends the process with a non-zero status (0 becomes 2); a forked child
-(``multiprocessing``) keeps the real ``os._exit``.
+(``multiprocessing``) keeps the real ``os._exit``, and a call kept past the command (an
+``atexit`` hook of the plugin) does nothing, so the command keeps its own exit status.
 
 What is not covered: a plugin calling the C library's ``_exit`` itself (``posix._exit``,
 ``ctypes``), or killing its own process: the exit status is then non-zero (a signal), or
@@ -35,10 +36,15 @@ def refusing_hard_exit() -> Iterator[None]:
     """Replace ``os._exit`` with :func:`_refuse` inside the block."""
     real = os._exit
     pid = os.getpid()
+    active = True
 
     def _refuse(status: int) -> NoReturn:
         if os.getpid() != pid:  # a forked child: its exit is its own
             real(status)
+        if not active:  # kept by a plugin past this command
+            if os._exit is not real:  # another command's guard (a later one, same process)
+                os._exit(status)
+            return  # type: ignore[misc]  # an atexit hook: the command has its own status
         what = f"os._exit({status!r}) was called"
         if threading.current_thread() is not threading.main_thread():
             print(
@@ -47,6 +53,9 @@ def refusing_hard_exit() -> Iterator[None]:
                 file=sys.stderr,
                 flush=True,
             )
+            from darepro.outputs import discard_all
+
+            discard_all()  # this process runs no finally: its temporary files go now
             real(status if isinstance(status, int) and status != 0 else 2)
         raise HardExit(
             f"{what}, which would end darepro before it writes its outputs; expected a planner "
@@ -58,3 +67,4 @@ def refusing_hard_exit() -> Iterator[None]:
         yield
     finally:
         os._exit = real
+        active = False
