@@ -797,9 +797,20 @@ def test_under_1_gb_a_4096_pixel_pgm_is_refused_at_once_by_the_command(tmp_path)
 # 7. conformance validates a trace -------------------------------------------------------
 
 
-def tampered(tmp_path: Path, *, plans: str | None = None, **summary) -> Path:
+def tampered(
+    tmp_path: Path, *, plans: str | None = None, renumber: int = 0, shift: float = 0.0, **summary
+) -> Path:
+    """A copy of a trace with its summary changed, its plans replaced, or every plan's number
+    raised by ``renumber``, or plan 0's position moved by ``shift`` metres."""
     t = tmp_path / "maze-nf-1"
     shutil.copytree(TRACES / "maze-nf-1", t)
+    if renumber or shift:
+        head, *rows = gzip.decompress((t / "plans.csv.gz").read_bytes()).decode().splitlines()
+        cells = [r.split(",") for r in rows]
+        for c in cells:
+            c[0] = str(int(c[0]) + renumber)
+        cells[0][1] = repr(float(cells[0][1]) + shift)
+        plans = "\n".join([head, *(",".join(c) for c in cells)]) + "\n"
     if summary:
         doc = json.loads((t / "summary.json").read_text())
         doc.update(summary)
@@ -824,8 +835,14 @@ def tampered(tmp_path: Path, *, plans: str | None = None, **summary) -> Path:
             r"maze-nf-1: the trace's grid \(origin \(1\.0, 2\.0\), cells of 0\.25 m\) is not "
             r"the grid of its map",
         ),
+        ({"start_m": [1e308, 5.0]}, r"summary\.json's start_m \[1e\+308, 5\.0\] is not the "
+         r"centre of its start_cell"),
+        ({"start_m": [1.0, 1.0]}, r"start_m \[1\.0, 1\.0\] is not the centre"),
+        ({"renumber": 5}, r"plans\.csv\.gz: row 1 is plan 5; expected the plans numbered 0, 1"),
+        ({"shift": 1.0}, r"plans\.csv\.gz's plan 0 is at \[.*\], not at the centre of the "
+         r"summary's start_cell"),
     ],
-)
+)  # fmt: skip
 def test_conformance_names_what_is_wrong_with_a_trace(tmp_path, capsys, change, message):
     import re
 

@@ -66,6 +66,8 @@ class Trace:
         darepro's planner name (:data:`PLANNER_OF`).
     start : tuple of int
         Start cell ``(row, col)``.
+    start_m : tuple of float
+        The start cell's centre ``(x, y)`` in metres as the summary gives it (empty if not).
     origin_m, scale_m
         The reference grid's origin (metres) and cell size.
     d_T_m, plans, states, wall_s, error
@@ -81,6 +83,7 @@ class Trace:
     map: str
     planner: str
     start: tuple[int, int]
+    start_m: tuple[float, ...]
     origin_m: tuple[float, float]
     scale_m: float
     d_T_m: float
@@ -115,6 +118,7 @@ def read_trace(folder: str | Path) -> Trace:
         planner = PLANNER_OF[algorithm]
         x, y = (int(v) for v in summary["start_cell"])
         ox, oy = (float(v) for v in summary["origin_m"])
+        start_m = tuple(float(v) for v in summary.get("start_m", ()))
         fields: dict[str, Any] = {
             "map": str(summary["map"]),
             "d_T_m": float(summary["d_T_m"]),
@@ -148,28 +152,35 @@ def read_trace(folder: str | Path) -> Trace:
             f"{plans_path}: {len(rows)} rows; {summary_path.name} says {fields['plans']} plans "
             "(an emptied or cut trace?); expected one row a plan"
         )
-    if len(rows) and not (np.isfinite(rows).all() and (rows[:, 5] >= 0).all()):
-        row = int(np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 5] < 0))[0])
+    if len(rows) and not (np.isfinite(rows).all() and (rows[:, 6] >= 0).all()):
+        row = int(np.flatnonzero(~np.isfinite(rows).all(axis=1) | (rows[:, 6] < 0))[0])
         raise TraceError(
-            f"{plans_path}: row {row + 1} holds {rows[row].tolist()!r}; expected finite "
+            f"{plans_path}: row {row + 1} holds {rows[row, 1:].tolist()!r}; expected finite "
             "positions and distances and a state count >= 0"
+        )
+    if len(rows) and (rows[:, 0] != np.arange(len(rows))).any():
+        row = int(np.flatnonzero(rows[:, 0] != np.arange(len(rows)))[0])
+        raise TraceError(
+            f"{plans_path}: row {row + 1} is plan {rows[row, 0]:g}; expected the plans "
+            "numbered 0, 1, 2, ... in order"
         )
     return Trace(
         name=d.name,
         planner=planner,
         start=(y, x),
+        start_m=start_m,
         origin_m=(ox, oy),
-        xy=rows[:, 0:2].copy(),
-        goal_xy=rows[:, 2:4].copy(),
-        distance_m=rows[:, 4].copy(),
-        states_before=rows[:, 5].astype(np.int64),
+        xy=rows[:, 1:3].copy(),
+        goal_xy=rows[:, 3:5].copy(),
+        distance_m=rows[:, 5].copy(),
+        states_before=rows[:, 6].astype(np.int64),
         **fields,
     )
 
 
 def _read_plans(path: Path) -> NDArray[np.float64]:
-    """Rows ``x, y, goal_x, goal_y, distance, states`` of ``plans.csv.gz``, exactly parsed."""
-    want = ["x_m", "y_m", "goal_x_m", "goal_y_m", "distance_m", "states"]
+    """Rows ``plan, x, y, goal_x, goal_y, distance, states`` of ``plans.csv.gz``, exactly parsed."""
+    want = ["plan", "x_m", "y_m", "goal_x_m", "goal_y_m", "distance_m", "states"]
     try:
         with gzip.open(path, "rt", encoding="utf-8", newline="") as fh:
             reader = csv.DictReader(fh)
@@ -178,7 +189,7 @@ def _read_plans(path: Path) -> NDArray[np.float64]:
         raise TraceError(f"{path}: missing; expected one row a plan") from None
     except (OSError, KeyError, ValueError, EOFError) as exc:
         raise TraceError(f"{path}: expected columns {', '.join(want)} ({exc})") from None
-    return np.array(rows, dtype=np.float64).reshape(-1, 6)
+    return np.array(rows, dtype=np.float64).reshape(-1, 7)
 
 
 @dataclass(frozen=True)
@@ -222,6 +233,28 @@ class Verdict:
         return self.departure is None and not self.what
 
 
+def _check_start(trace: Trace) -> None:
+    """Refuse a trace whose ``start_m`` or plan 0 is not the centre of its ``start_cell``."""
+    row, col = trace.start
+    centre = (
+        trace.origin_m[0] + (col + 0.5) * trace.scale_m,
+        trace.origin_m[1] + (row + 0.5) * trace.scale_m,
+    )
+    cell = f"start_cell [{col}, {row}] (centre {list(centre)!r})"
+    if trace.start_m and not (
+        len(trace.start_m) == 2 and np.allclose(trace.start_m, centre, rtol=0, atol=1e-9)
+    ):
+        raise TraceError(
+            f"{trace.name}: summary.json's start_m {list(trace.start_m)!r} is not the centre "
+            f"of its {cell}; expected the start cell's centre"
+        )
+    if trace.plans and not np.allclose(trace.xy[0], centre, rtol=0, atol=1e-9):
+        raise TraceError(
+            f"{trace.name}: plans.csv.gz's plan 0 is at {trace.xy[0].tolist()!r}, not at the "
+            f"centre of the summary's {cell}; expected the first plan at the start"
+        )
+
+
 def check_trace(trace: Trace, config: EpisodeConfig, root: str | Path = ".") -> Verdict:
     """Run ``trace``'s episode under ``config`` (the public-code protocol) and compare it."""
     from darepro.sim.setup import Setup
@@ -241,6 +274,7 @@ def check_trace(trace: Trace, config: EpisodeConfig, root: str | Path = ".") -> 
             f"(origin {frame.origin_xy}, cells of {frame.cell_size} m); expected a trace "
             "of this map, recorded with the same grid"
         )
+    _check_start(trace)
     episode = setup.episode(world, trace.start)
     mine: list[PlanState] = []
     t0, c0 = time.perf_counter(), time.process_time()
