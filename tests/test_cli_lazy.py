@@ -143,3 +143,22 @@ def test_a_closed_pipe_ends_the_command_quietly(tmp_path):
         os.close(write)
     assert proc.returncode == 141
     assert proc.stderr == ""  # no traceback
+
+
+@pytest.mark.parametrize(
+    ("argv", "line"),
+    [
+        (["episode", "--map", "m.csv", "--seed", "nan", "--out", "o"],
+         "darepro: error: episode: argument --seed: invalid int value: 'nan' (darepro episode "
+         "--help lists the options)"),
+        (["map-info"], "darepro: error: map-info: the following arguments are required: FILE "
+         "(darepro map-info --help lists the options)"),
+        ([], "darepro: error: the following arguments are required: COMMAND (darepro --help "
+         "lists the commands)"),
+    ],
+)  # fmt: skip
+def test_a_command_line_argparse_refuses_is_one_line_without_the_usage(capsys, argv, line):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.splitlines() == [line]

@@ -133,3 +133,14 @@ def test_switching_planner_drops_the_old_planners_section(tmp_path):
     # A different planner name replaces the section (its params belong to the old planner).
     c = load_episode_config(p, planner={"name": "nf"})
     assert c.planner == PlannerConfig("nf")
+
+
+@pytest.mark.parametrize(("text", "value"), [("1e-1", 0.1), ("2.5e-1", 0.25), ("5E-2", 0.05)])
+def test_exponent_numbers_without_a_dot_or_sign_are_numbers_in_files_and_set(tmp_path, text, value):
+    """YAML 1.1 reads ``1e-1`` as a string; a config says what YAML 1.2 and users mean."""
+    from darepro.config import apply_sets
+
+    p = tmp_path / "c.yaml"
+    p.write_text(f"grid: {{cell_size_m: {text}}}\n")
+    assert load_episode_config(p).grid.cell_size_m == value
+    assert apply_sets(EpisodeConfig(), [f"grid.cell_size_m={text}"]).grid.cell_size_m == value

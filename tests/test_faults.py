@@ -905,6 +905,10 @@ PLUGIN = textwrap.dedent(
         return recurse(ctx)
 
 
+    def silent(ctx):
+        raise MemoryError()
+
+
     def thread_exit(ctx):
         t = threading.Thread(target=os._exit, args=(0,))
         t.start()
@@ -927,6 +931,7 @@ def exiting_plugin(tmp_path, monkeypatch):
         ("plan", r"raised HardExit at step 0: os\._exit\(0\) was called.*\.py:8 in plan"),
         ("imported_exit", r"raised HardExit at step 0: os\._exit\(0\) was called"),
         ("recurse", r"raised RecursionError at step 0: maximum recursion depth exceeded"),
+        ("silent", r"raised MemoryError at step 0 \(with no message\) \(at .*\.py:\d+ in silent\)"),
     ],
 )
 def test_a_plugin_that_exits_or_recurses_is_one_line_in_episode_and_check_planner(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import types
 import typing
 from collections.abc import Mapping
@@ -655,7 +656,7 @@ def check_nesting(value: Any, where: str) -> None:
 def safe_load_text(text: str, where: str) -> Any:
     """Parse YAML text (a ``--set`` value, say) with the safe loader, its nesting checked."""
     check_yaml_nesting(text, where)
-    return yaml.safe_load(text)
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
@@ -680,6 +681,15 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 )
             seen[key] = line
         return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1, which PyYAML reads, takes ``1e-6`` and ``2.5e3`` for strings (its floats need a
+# dot, and a sign after the ``e``); YAML 1.2 and every other reader take them for numbers.
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def load_yaml(path: str | Path) -> Any:

@@ -18,6 +18,7 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import NoReturn
 
 from darepro import __version__
 from darepro.errors import (
@@ -148,6 +149,20 @@ matches its module.
 """
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line, as every other darepro error is.
+
+    argparse prints the whole usage (a dozen lines for ``episode``) before its message;
+    here the message names the command and where its options are listed.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``darepro: error: COMMAND: MESSAGE (...--help ...)`` and exit with 2."""
+        command = self.prog.removeprefix("darepro").strip()
+        where, listed = (f"{command}: ", "options") if command else ("", "commands")
+        self.exit(2, f"darepro: error: {where}{message} ({self.prog} --help lists the {listed})\n")
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """Return the argument parser.
 
@@ -159,7 +174,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         None registers every subcommand in full (imports every module).
 
     """
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="darepro",
         description=(
             "Reproduce 'Information Gain Is Not All You Need' (Ericson, Pedro, Jensfelt, 2025)."

@@ -29,8 +29,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--config",
         type=Path,
-        default=DEFAULT_CONFIG,
-        help=f"the public-code protocol (default {DEFAULT_CONFIG})",
+        default=None,
+        help=f"the public-code protocol (default ROOT/{DEFAULT_CONFIG})",
     )
     p.add_argument(
         "--root",
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from darepro.conformance import check_trace, read_trace
     from darepro.errors import ConfigError
 
-    config = load_episode_config(args.config)
+    config = load_episode_config(args.config or args.root / DEFAULT_CONFIG)
     folders = []
     for d in args.traces:
         if d.is_dir():

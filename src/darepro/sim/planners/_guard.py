@@ -193,10 +193,8 @@ def raised_message(name: str, exc: BaseException, when: str, roots: tuple[Path, 
         where += f", and {more} more frame(s)" if more else ""
         where += ")"
     hint = "" if traceback_wanted() else "; DAREPRO_TRACEBACK=1 shows the whole traceback"
-    return (
-        f"planner {name!r} raised {type(exc).__name__} {when}: {clip(str(exc) or '-', 200)}"
-        f"{where}{hint}"
-    )
+    said = f": {clip(str(exc), 200)}" if str(exc) else " (with no message)"
+    return f"planner {name!r} raised {type(exc).__name__} {when}{said}{where}{hint}"
 
 
 def plugin_frames(
