@@ -76,6 +76,26 @@ def test_maps_named_on_the_command_line_are_referenced_from_the_folder(tmp_path)
     assert not (lab / "maps").exists() and not (lab / "planners").exists()
 
 
+def test_a_planner_file_is_found_from_here_or_from_the_folder(tmp_path, monkeypatch, capsys):
+    """``--planner`` paths read as ``--map`` paths do, from the working directory, and are
+    written relative to the folder; a file already in the folder is found there too."""
+    monkeypatch.chdir(tmp_path)
+    Path("mine").mkdir()
+    Path("mine/far.py").write_text("def far(ctx):\n    return None\n")
+    assert main(["init-experiment", "lab", "--map", "mine/../m.csv", "--planner", "nf"]) == 2
+    assert f"--map: 'mine/../m.csv': no such file (relative to {tmp_path})" in (
+        capsys.readouterr().err
+    )
+    assert main(["init-experiment", "lab", "--planner", "mine/far.py:far"]) == 0
+    ux = yaml.safe_load(Path("lab/config.yaml").read_text())["user_experiment"]
+    assert ux["planners"]["far"] == {"name": "../mine/far.py:far"}
+    Path("lab2/planners").mkdir(parents=True)
+    Path("lab2/planners/near.py").write_text("def near(ctx):\n    return None\n")
+    assert main(["init-experiment", "lab2", "--planner", "planners/near.py:near"]) == 0
+    ux = yaml.safe_load(Path("lab2/config.yaml").read_text())["user_experiment"]
+    assert ux["planners"]["near"] == {"name": "planners/near.py:near"}
+
+
 @pytest.mark.pipeline
 def test_a_lab_folder_runs_its_own_maps_and_planner_file_into_its_own_results(tmp_path):
     lab = tmp_path / "lab"

@@ -107,8 +107,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="append",
         default=[],
         metavar="NAME",
-        help="a planner (name, module:function, or path/to/file.py:NAME relative to DIR; "
-        "repeatable); default: nf, da and, without --map, an example planner file",
+        help="a planner (name, module:function, or path/to/file.py:NAME: a path from here, "
+        "or from DIR; repeatable), named in the config relative to DIR; default: nf, da "
+        "and, without --map, an example planner file",
     )
     p.add_argument("--starts", type=int, default=3, help="start locations per map (1 to 10)")
     p.add_argument(
@@ -167,7 +168,12 @@ def run(args: argparse.Namespace) -> int:
     copies: dict[Path, Path] = {}
     maps: dict[str, str] = {}
     for m in args.map:
-        if not m.is_file() or m.suffix.lower() not in MAP_SUFFIXES:
+        if not m.is_file():
+            what = "a folder" if m.is_dir() else "no such file"
+            raise ConfigError(
+                f"--map: {str(m)!r}: {what} (relative to {Path.cwd()}); expected a map file"
+            )
+        if m.suffix.lower() not in MAP_SUFFIXES:
             raise ConfigError(f"--map: {str(m)!r}; expected a map file ({', '.join(MAP_SUFFIXES)})")
         label = _label(m.stem, f"--map {m}")
         if label in maps:
@@ -181,13 +187,16 @@ def run(args: argparse.Namespace) -> int:
         maps["maze"] = "maps/maze.csv"
         if not args.planner:
             planners.append("planners/straight.py:straight")
-    for p in args.planner:  # as the workflow will read them, from the folder
-        file, _, _ = p.rpartition(":")
+    for i, p in enumerate(args.planner):  # named from the folder, as the workflow reads them
+        file, _, fn = p.rpartition(":")
         if file.endswith(".py"):
-            if not (folder / file).is_file():
+            if Path(file).is_file():  # as every command reads a path: from here
+                rel = Path(os.path.relpath(Path(file).resolve(), folder.resolve())).as_posix()
+                planners[i] = f"{rel}:{fn}"
+            elif not (folder / file).is_file():  # or already in the folder
                 raise ConfigError(
-                    f"--planner: {p!r}: no file {folder / file}; expected path/to/file.py:NAME "
-                    "relative to the experiment's folder"
+                    f"--planner: {p!r}: no file {file} (relative to {Path.cwd()}) nor "
+                    f"{folder / file}; expected path/to/file.py:NAME"
                 )
         else:
             get_planner(p)  # an unknown name stops here, with the valid ones
