@@ -131,6 +131,25 @@ def test_the_campus_keeps_the_free_space_round_the_building_and_says_so(maps, ca
     assert "the robot explores all free space up to it" in meaning
 
 
+def test_a_close_gaps_that_closes_nothing_says_so(maps, tmp_path, capsys):
+    """On the campus no opening to the image's edge is a gap (the free space runs out of
+    the image); on a closed room the interior never reaches the edge: either way the
+    --close-gaps asked for closed nothing, and the first note says why."""
+    assert main(["map-info", str(maps["campus"]), "--close-gaps", "0.5"]) == 0
+    first = _notes(capsys.readouterr().err)[0]
+    assert first.endswith(
+        "--close-gaps 0.5 closed no gap: none of the interior's openings to the image's "
+        "edge is that narrow"
+    )
+    room = tmp_path / "room.pgm"
+    room.write_bytes(b"P5 40 40 255\n" + bytes([0] * 40 + ([0] + [254] * 38 + [0]) * 38 + [0] * 40))
+    assert main(["map-info", str(room), "--resolution", "0.1", "--close-gaps", "0.5"]) == 0
+    assert _notes(capsys.readouterr().err) == [
+        f"darepro: note: {room}: --close-gaps 0.5 closed no gap: the interior does not reach "
+        "the image's edge"
+    ]
+
+
 def test_the_workflow_s_import_prints_the_notes_on_snakemake_s_stderr_once(maps, tmp_path):
     (tmp_path / "office.yaml").write_bytes(maps["office"].read_bytes())
     (tmp_path / "office.pgm").write_bytes(maps["office"].with_suffix(".pgm").read_bytes())

@@ -144,8 +144,6 @@ def run(args: argparse.Namespace) -> int:
         f"{cfg.grid.cell_size_m:g} m cells, {imp.specks_removed} specks removed, "
         f"{len(imp.gaps_closed)} gaps closed, {seconds:.2f} s -> {args.out}"
     )
-    for gap in imp.gaps_closed:
-        print(f"  closed gap at {gap.describe()}")
     if starts_how:
         print(f"  start locations {starts_how} -> {starts_out}")
     say_notes([origin, *imp.walls.notes])

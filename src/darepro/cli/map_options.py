@@ -74,8 +74,8 @@ def add_map_options(p: argparse.ArgumentParser) -> None:
         "--interior-at",
         metavar="X,Y",
         help="a point inside the interior, metres (default: --start-at where a command has "
-        "it, else the free region of the starts in NAME.starts.csv beside the map, else the "
-        "largest free region)",
+        "it, else the start locations in NAME.starts.csv beside the map, else the largest "
+        "connected free space)",
     )
 
 

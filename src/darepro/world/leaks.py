@@ -264,14 +264,22 @@ def leak_notes(
     edge_m: float,
     suggested: Closure | None,
     applied: Closure | None,
+    requested_m: float = 0.0,
 ) -> list[str]:
     """Return what a user should know about where the interior is bounded, one line each.
 
     ``leaks`` are the gaps left open and ``suggested`` what closing them would remove;
     ``applied`` the closure ``--close-gaps`` made; ``edge_m`` the length of the image's edge
-    the interior reaches.
+    the interior reaches; ``requested_m`` the ``--close-gaps`` width asked for (0: none).
     """
     out = []
+    if requested_m > 0 and applied is None:
+        why = (
+            "none of the interior's openings to the image's edge is that narrow"
+            if leaks or edge_m > 0
+            else "the interior does not reach the image's edge"
+        )
+        out.append(f"{path}: --close-gaps {flag_value(requested_m)} closed no gap: {why}")
     if applied is not None:
         forced = "" if applied.small else " (--force-close-gaps)"
         them = "it" if len(applied.gaps) == 1 else "them"

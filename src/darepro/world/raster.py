@@ -409,6 +409,7 @@ def raster_walls(
         edge_px * res,
         closure if leaks else None,
         closure if gaps else None,
+        opts.close_gaps_m,
     )
     segments, n_boundary, n_hatch = _walls_of(raster, region)
     return RasterImport(
