@@ -50,8 +50,12 @@ def read_bytes(path: str | Path, limit: int) -> bytes:
 
     """
     check_regular(path)
-    with open(path, "rb") as f:
-        data = f.read(limit + 1)
+    chunks, n = [], 0
+    with open(path, "rb") as f:  # in pieces: read(limit) would allocate the whole bound
+        while n <= limit and (chunk := f.read(min(1 << 20, limit + 1 - n))):
+            chunks.append(chunk)
+            n += len(chunk)
+    data = b"".join(chunks)
     if len(data) > limit:
         raise OSError(
             errno.EFBIG, f"larger than {limit} bytes (at most {limit >> 10} KiB)", str(path)
