@@ -237,6 +237,40 @@ def test_a_stop_signal_stops_the_viewer_server_and_frees_its_ports(recording, si
             _stop(proc)
 
 
+def _servers_on(grpc: int) -> list[psutil.Process]:
+    """Rerun servers of any parent, alive, started for the gRPC port ``grpc``."""
+    out = []
+    for q in psutil.process_iter(["cmdline"]):
+        cmd = q.info["cmdline"] or []
+        if "--serve-web" in cmd and "--port" in cmd and str(grpc) in cmd:
+            out.append(q)
+    return out
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.02, 0.05, 0.1, 0.3])
+def test_a_stop_signal_while_the_server_starts_leaves_no_server(recording, delay_s):
+    """SIGTERM as the server is being started (the moment after the last line before it):
+    no rerun server is left running, orphaned, whatever the moment."""
+    port, grpc = free_ports(2)
+    args = ["--web", str(recording), "--port", str(port), "--grpc-port", str(grpc)]
+    proc = _start_view(args, _headless_env())
+    try:
+        _read_until(proc, "opens at its last step")
+        time.sleep(delay_s)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 15
+        while _servers_on(grpc) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = _servers_on(grpc)
+        for q in left:
+            q.kill()
+        assert not left and _freed([port, grpc])
+    finally:
+        if proc.poll() is None:
+            _stop(proc)
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_the_viewer_server_dies_with_a_killed_darepro_view(recording):
     port, grpc = free_ports(2)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import os
 import re
 import signal
@@ -298,26 +299,36 @@ def relay(cmd: list[str], terminal: bool) -> int:
 
     The viewer runs in a process group of its own. SIGTERM, SIGINT (Ctrl-C) and SIGHUP to
     this process stop that group, wait for it, and make the status ``128 + signal``; and on
-    Linux the viewer gets SIGTERM should this process die without a word (SIGKILL).
+    Linux the viewer is killed should this process die without a word (SIGKILL). The
+    handlers are in place before the viewer starts, so a signal at any moment, its start
+    included, leaves no viewer running.
     """
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        errors="replace",
-        start_new_session=True,  # its own group: stopped as one, whoever got the signal
-        preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
-    )
-    assert proc.stdout is not None
     received: list[int] = []
+    started: list[subprocess.Popen[str]] = []
 
     def stop(signum: int, _frame: FrameType | None) -> None:
         if not received:
             received.append(signum)
-            _terminate(proc)
+            for proc in started:
+                _terminate(proc)
 
     with _handling(STOP_SIGNALS, stop):
+        if received:  # stopped before the viewer started
+            return 128 + received[0]
+        linux = sys.platform.startswith("linux")
+        proc = subprocess.Popen(
+            cmd,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            errors="replace",
+            start_new_session=True,  # its own group: stopped as one, whoever got the signal
+            preexec_fn=functools.partial(_die_with_parent, os.getpid()) if linux else None,
+        )
+        started.append(proc)
+        if received:  # the signal came while it started
+            _terminate(proc)
+        assert proc.stdout is not None
         try:
             for line in proc.stdout:
                 shown = viewer_line(line, terminal)
@@ -331,12 +342,19 @@ def relay(cmd: list[str], terminal: bool) -> int:
     return 128 + received[0] if received else status
 
 
-def _die_with_parent() -> None:  # pragma: no cover - runs in the child, before exec
-    """Ask Linux to send the viewer SIGTERM when this process dies (``PR_SET_PDEATHSIG``)."""
+def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in the child, before exec
+    """Ask Linux to kill the viewer when this process dies (``PR_SET_PDEATHSIG``).
+
+    SIGKILL, not SIGTERM: with nobody left to read its output or to wait for it, a viewer
+    asked to stop could linger. A parent that died before the request was made is not
+    watched: the child then ends at once, rather than running on with nobody to stop it.
+    """
     import ctypes
 
     with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 @contextlib.contextmanager
