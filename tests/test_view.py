@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+import warnings
 
 import psutil
 import pytest
@@ -41,6 +42,31 @@ def recording(tmp_path_factory):
     args = ["episode", "--map", str(room), "--out", str(tmp / "ep"), "--record", str(rrd)]
     assert main([*args, "--quiet"]) == 0
     return rrd
+
+
+@pytest.fixture(autouse=True)
+def no_server_left(request):
+    """After each test, no Rerun server of this module's recording may run on (a leaked one
+    spins and slows every later test): any left is killed and reported as a warning."""
+    yield
+    if "recording" not in request.fixturenames:
+        return
+    rrd = str(request.getfixturevalue("recording"))
+    deadline = time.monotonic() + 10
+    while True:
+        left = []
+        for q in psutil.process_iter(["cmdline", "ppid"]):
+            with contextlib.suppress(psutil.Error):
+                if rrd in (q.info["cmdline"] or []) and q.info["ppid"] == 1:
+                    left.append(q)
+        if not left or time.monotonic() > deadline:
+            break
+        time.sleep(0.2)
+    for q in left:
+        with contextlib.suppress(psutil.Error):
+            q.kill()
+    if left:
+        warnings.warn(f"{request.node.name} left a Rerun server running: {left}", stacklevel=1)
 
 
 def _listener(port=0):
