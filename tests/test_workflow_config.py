@@ -399,3 +399,24 @@ def test_a_name_a_planner_file_registers_must_be_given_with_the_file(tmp_path):
         tmp_path, text.replace("{name: farthest}", "{name: pl/far_planner.py:farthest}"), "user_all"
     )
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+
+
+def test_a_paper_workflow_planner_list_names_a_planner_file_s_name_with_the_file(tmp_path):
+    """As for a user experiment: ``farthest`` alone would be unknown in its jobs."""
+    (tmp_path / "pl").mkdir()
+    (tmp_path / "pl" / "far_planner.py").write_text(
+        "from darepro.sim.planners import register_planner\n"
+        "from darepro.sim.planners.nearest import nearest_frontier\n\n\n"
+        "@register_planner('farthest')\n"
+        "def farthest(ctx):\n"
+        "    return nearest_frontier(ctx)\n"
+    )
+    text = "baselines:\n  envs: [maze]\n  planners: [nf, pl/far_planner.py:farthest, farthest]\n"
+    proc = _dry_run(tmp_path, text)
+    out = (proc.stdout + proc.stderr).splitlines()
+    assert proc.returncode != 0 and len(out) <= 3, out
+    assert out[-1] == (
+        f"darepro: error: planner 'farthest' is registered by the planner file "
+        f"{tmp_path / 'pl' / 'far_planner.py'}, which a job loads only when it is named; "
+        "expected pl/far_planner.py:farthest in the planner lists"
+    )
