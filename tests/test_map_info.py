@@ -115,7 +115,8 @@ def test_a_narrow_passage_is_listed_with_where_it_is_and_what_it_means(tmp_path,
     assert "what lies beyond may stay unexplored" in head
     (place,) = [line for line in out if "reached only through a passage narrower" in line]
     x = float(place.split("at x=")[1].split(",")[0])
-    assert x > 5  # the room beyond the slit, not the start's
+    y = float(place.split(", y=")[1].split(":")[0])
+    assert 5 < x < 5.75 and 1.75 < y < 2.75  # beyond the slit (x 5, y 1.9 to 2.5), at it
     assert "pockets           0 part(s)" in "\n".join(out)  # one component: no pocket
 
 

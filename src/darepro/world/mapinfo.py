@@ -92,7 +92,8 @@ class Region:
     area_m2 : float
         Their area, square metres.
     xy_m : tuple of float
-        Centre of the region's first cell in row-major order, metres.
+        Centre of the region's first cell in row-major order, metres; for a part cut off
+        by a narrow passage, of its cell nearest the rest (where the passage is).
     parts : int
         Raster components it consists of (1 for a component).
 
@@ -160,8 +161,10 @@ def map_info(world: World, starts: NDArray[np.int64] | None = None) -> MapInfo:
     )
 
 
-def _region(world: World, mask: NDArray[np.bool_], parts: int = 1) -> Region:
-    first = np.unravel_index(int(np.argmax(mask)), mask.shape)
+def _region(
+    world: World, mask: NDArray[np.bool_], parts: int = 1, at: tuple[int, int] | None = None
+) -> Region:
+    first = at if at is not None else np.unravel_index(int(np.argmax(mask)), mask.shape)
     x, y = world.frame.center_of((int(first[0]), int(first[1]))).tolist()
     n = int(mask.sum())
     return Region(n, n * world.frame.cell_area, (round(x, 6), round(y, 6)), parts)
@@ -284,11 +287,16 @@ def passage_report(interior: NDArray[np.bool_]) -> PassageReport:
 
 def _passage_masks(
     interior: NDArray[np.bool_],
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_], list[NDArray[np.bool_]]]:
+) -> tuple[
+    NDArray[np.bool_],
+    NDArray[np.bool_],
+    list[tuple[NDArray[np.bool_], NDArray[np.bool_]]],
+]:
     """Return the core, the stranded cells and the cut-off core parts of ``interior``.
 
     A cut-off part is a 4-connected core component other than the largest of its interior
-    component (8-connected), with the interior cells next to it.
+    component (8-connected), with the interior cells next to it; each comes with that
+    largest core component, the part it is cut off from.
     """
     core = ndimage.binary_opening(interior, structure=np.ones((2, 2), dtype=bool))
     eight = np.ones((3, 3), dtype=bool)
@@ -298,9 +306,10 @@ def _passage_masks(
     cut = []
     for k in range(1, int(comp.max()) + 1):
         ids, sizes = np.unique(parts[(comp == k) & core], return_counts=True)
-        for i in ids[np.argsort(-sizes, kind="stable")][1:]:
+        order = ids[np.argsort(-sizes, kind="stable")]
+        for i in order[1:]:
             grown = ndimage.binary_dilation(parts == i, structure=eight)
-            cut.append(grown & interior)
+            cut.append((grown & interior, parts == order[0]))
     return core, interior & ~near, cut
 
 
@@ -312,10 +321,24 @@ def narrow_places(world: World) -> tuple[Region, ...]:
     square cannot come next to. The robot's conservative map may never open either.
     """
     _core, stranded, cut = _passage_masks(world.interior)
-    out = [_region(world, m, 2) for m in cut]
+    out = [_region(world, m, 2, at=_passage_cell(m, main)) for m, main in cut]
     groups = label(stranded, connectivity=2)
     out += [_region(world, groups == k) for k in range(1, int(groups.max()) + 1)]
     return tuple(out)
+
+
+def _passage_cell(part: NDArray[np.bool_], main: NDArray[np.bool_]) -> tuple[int, int]:
+    """Return the cell of ``part`` nearest ``main``: where the narrow passage to it is.
+
+    >>> part = np.zeros((3, 6), bool); part[:, 4:] = True
+    >>> main = np.zeros((3, 6), bool); main[:, :2] = True
+    >>> _passage_cell(part, main)
+    (0, 4)
+    """
+    far = ndimage.distance_transform_edt(~main)
+    far = np.where(part, far, np.inf)
+    r, c = np.unravel_index(int(np.argmin(far)), far.shape)
+    return int(r), int(c)
 
 
 def free_area_m2(world: World) -> float:
