@@ -374,17 +374,22 @@ def test_a_bad_setting_or_parameter_is_named_with_its_file_and_line(tmp_path, ol
     ], out
 
 
-def test_a_name_a_planner_file_registers_must_be_given_with_the_file(tmp_path):
-    """Each job is a process of its own: ``{name: farthest}`` would be unknown there, though
-    an earlier entry loaded the file that registers it in the checking process."""
-    (tmp_path / "pl").mkdir()
-    (tmp_path / "pl" / "far_planner.py").write_text(
+def _far_planner_file(folder: Path) -> None:
+    """``folder/pl/far_planner.py``, which registers the planner name ``farthest``."""
+    (folder / "pl").mkdir()
+    (folder / "pl" / "far_planner.py").write_text(
         "from darepro.sim.planners import register_planner\n"
         "from darepro.sim.planners.nearest import nearest_frontier\n\n\n"
         "@register_planner('farthest')\n"
         "def farthest(ctx):\n"
         "    return nearest_frontier(ctx)\n"
     )
+
+
+def test_a_name_a_planner_file_registers_must_be_given_with_the_file(tmp_path):
+    """Each job is a process of its own: ``{name: farthest}`` would be unknown there, though
+    an earlier entry loaded the file that registers it in the checking process."""
+    _far_planner_file(tmp_path)
     entry = "    da: {name: da}\n"
     text = USER.replace(PLAN_LINE, "").replace(
         entry, entry + "    far: {name: pl/far_planner.py:farthest}\n    far2: {name: farthest}\n"
@@ -403,14 +408,7 @@ def test_a_name_a_planner_file_registers_must_be_given_with_the_file(tmp_path):
 
 def test_a_paper_workflow_planner_list_names_a_planner_file_s_name_with_the_file(tmp_path):
     """As for a user experiment: ``farthest`` alone would be unknown in its jobs."""
-    (tmp_path / "pl").mkdir()
-    (tmp_path / "pl" / "far_planner.py").write_text(
-        "from darepro.sim.planners import register_planner\n"
-        "from darepro.sim.planners.nearest import nearest_frontier\n\n\n"
-        "@register_planner('farthest')\n"
-        "def farthest(ctx):\n"
-        "    return nearest_frontier(ctx)\n"
-    )
+    _far_planner_file(tmp_path)
     text = "baselines:\n  envs: [maze]\n  planners: [nf, pl/far_planner.py:farthest, farthest]\n"
     proc = _dry_run(tmp_path, text)
     out = (proc.stdout + proc.stderr).splitlines()
