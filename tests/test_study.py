@@ -386,17 +386,13 @@ def test_verdicts():
     assert trend(few) == f"cannot be judged on {n - 1} maps"
 
 
-def test_the_report_says_where_it_contradicts_the_paper():
-    s = tiny_study(maps=12, starts=1)
-    nf = {f"m{i}": [100.0] for i in range(12)}
-    da = {f"m{i}": [95.0 if i < 5 else 101.0] for i in range(12)}  # shorter on 5 of 12
-    maps = st.maps_table(episodes_frame({"nf": nf, "da": da}), s)
-    ratios = st.ratios_table(maps, s, 200, 0)
-    info = pd.DataFrame(
+def loops_rising(maps: list[str]) -> pd.DataFrame:
+    """A family ``f``'s map_info table whose loops per 100 m² rise 0, 1, 2, ... map by map."""
+    return pd.DataFrame(
         {
             "family": "f",
-            "map": list(nf),
-            "loops_per_100m2": np.arange(12.0),
+            "map": maps,
+            "loops_per_100m2": np.arange(float(len(maps))),
             "dead_ends_per_100m2": 1.0,
             "loops": 1,
             "dead_ends": 1,
@@ -404,6 +400,15 @@ def test_the_report_says_where_it_contradicts_the_paper():
             "segments": 1,
         }
     )
+
+
+def test_the_report_says_where_it_contradicts_the_paper():
+    s = tiny_study(maps=12, starts=1)
+    nf = {f"m{i}": [100.0] for i in range(12)}
+    da = {f"m{i}": [95.0 if i < 5 else 101.0] for i in range(12)}  # shorter on 5 of 12
+    maps = st.maps_table(episodes_frame({"nf": nf, "da": da}), s)
+    ratios = st.ratios_table(maps, s, 200, 0)
+    info = loops_rising(list(nf))
     conn = st.connectivity_table(maps, info, s, 200, 0)
     text = study_markdown(s, ratios, conn, 200, 0)
     first = text.split("\n\n")[1]  # the answer leads, in one paragraph
@@ -424,18 +429,7 @@ def test_the_report_counts_the_exceptions_of_most_maps(longer, clause):
     da = {f"m{i}": [101.0 if i < longer else 90.0] for i in range(20)}
     maps = st.maps_table(episodes_frame({"nf": nf, "da": da}), s)
     ratios = st.ratios_table(maps, s, 200, 0)
-    info = pd.DataFrame(
-        {
-            "family": "f",
-            "map": list(nf),
-            "loops_per_100m2": np.arange(20.0),
-            "dead_ends_per_100m2": 1.0,
-            "loops": 1,
-            "dead_ends": 1,
-            "interior_area_m2": 1.0,
-            "segments": 1,
-        }
-    )
+    info = loops_rising(list(nf))
     conn = st.connectivity_table(maps, info, s, 200, 0)
     first = study_markdown(s, ratios, conn, 200, 0).split("\n\n")[1]
     assert (

@@ -25,7 +25,6 @@ expected:
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -392,9 +391,7 @@ def check_user_experiment(
     which knows the name only when the entry names the file (``FILE.py:NAME``).
     """
     from darepro.analysis.user_experiment import episode_sets
-    from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
-    from darepro.sim.planners import registering_file
-    from darepro.sim.setup import Setup
+    from darepro.sim.planners import file_reference
     from darepro.world.raster import RasterOptions
 
     files = list(files)
@@ -421,20 +418,16 @@ def check_user_experiment(
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None
 
-    def build(name: str, sets: list[str], where: str) -> None:
-        cfg = apply_sets(EpisodeConfig(planner=PlannerConfig(name=name)), sets)
-        Setup(cfg, where)  # the planner, its parameters and the protocol's rules
-
     for label, p in section["planners"].items():
         where = f"user_experiment.planners.{label}"
         sets = episode_sets(section, label)
         try:
-            build(p["name"], sets, where)
+            _build_episode(p["name"], sets, where)
         except DareproError as exc:
-            raise _setting_error(section, label, sets, exc, build, files) from None
-        file = registering_file(p["name"])
-        if file is not None and ".py:" not in p["name"]:
-            ref = f"{os.path.relpath(file, Path(workdir).resolve())}:{p['name']}"
+            raise _setting_error(section, label, sets, exc, files) from None
+        named = file_reference(p["name"], workdir)
+        if named is not None:
+            file, ref = named
             raise ConfigError(
                 f"{locate(files, ('user_experiment', 'planners', label, 'name'))}{where}.name: "
                 f"{p['name']!r} is registered by the planner file {file}, which a job loads "
@@ -442,12 +435,20 @@ def check_user_experiment(
             )
 
 
+def _build_episode(name: str, sets: list[str], where: str) -> None:
+    """Build planner ``name``'s episode config with ``sets`` as ``darepro episode`` does."""
+    from darepro.config import EpisodeConfig, PlannerConfig, apply_sets
+    from darepro.sim.setup import Setup
+
+    cfg = apply_sets(EpisodeConfig(planner=PlannerConfig(name=name)), sets)
+    Setup(cfg, where)  # the planner, its parameters and the protocol's rules
+
+
 def _setting_error(
     section: Mapping[str, Any],
     label: str,
     sets: list[str],
     exc: DareproError,
-    build: Any,
     files: list[str | Path],
 ) -> ConfigError:
     """Name the parameter or setting that alone makes planner ``label``'s config fail.
@@ -459,16 +460,17 @@ def _setting_error(
     params = list(section["planners"][label].get("params") or {})
     name = section["planners"][label]["name"]
     try:
-        build(name, [], where)
+        _build_episode(name, [], where)
     except DareproError:  # the planner itself, not one of its settings
         sets = []
     for item in sets:
         key = item.split("=", 1)[0]
+        param = key.removeprefix("planner.params.")
         try:
-            build(name, [item], where)
+            _build_episode(name, [item], where)
         except DareproError as alone:
-            if key.startswith("planner.params.") and key[15:] in params:
-                keys: tuple[str | int, ...] = ("planners", label, "params", key[15:])
+            if param != key and param in params:
+                keys: tuple[str | int, ...] = ("planners", label, "params", param)
                 text = str(alone).replace(f"{where}.planner.params", f"{where}.params")
             else:
                 keys = ("settings", key)

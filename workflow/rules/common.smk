@@ -11,7 +11,7 @@ from snakemake.utils import validate
 
 from darepro.experiments import CLUTTERED, EXPERIMENTS, all_episodes, episodes_for, parse_key
 from darepro.experiments import PREDICTIONS
-from darepro.sim.planners import planner_names, registering_file
+from darepro.sim.planners import file_reference, planner_names
 
 ROOT = Path(workflow.current_basedir).parents[1]  # the repository, wherever the main Snakefile
 
@@ -60,11 +60,10 @@ EPISODE_MEM_MB = 1300
 # planner lists (module:function references); nothing here knows a planner.
 PLANNERS = sorted(set(planner_names()) | {k.planner for k in all_episodes(config)})
 for _p in PLANNERS:  # each job is a process of its own: it knows a file's names only by it
-    _file = registering_file(_p)
-    if _file is not None and ".py:" not in _p:
+    if (_named := file_reference(_p)) is not None:
         config_error(
-            f"planner {_p!r} is registered by the planner file {_file}, which a job loads only "
-            f"when it is named; expected {os.path.relpath(_file)}:{_p} in the planner lists"
+            f"planner {_p!r} is registered by the planner file {_named[0]}, which a job loads "
+            f"only when it is named; expected {_named[1]} in the planner lists"
         )
 
 

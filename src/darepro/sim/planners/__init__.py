@@ -39,6 +39,7 @@ import dataclasses
 import importlib
 import inspect
 import math
+import os
 import pkgutil
 import re
 from collections.abc import Callable, Collection, Mapping
@@ -568,13 +569,20 @@ _FILE_OF: dict[str, Path] = {}
 """Planner names registered by a planner file (``path/to/file.py:NAME``), and the file."""
 
 
-def registering_file(name: str) -> Path | None:
-    """Return the planner file that registered ``name`` in this process, if one did.
+def file_reference(name: str, start: str | Path = ".") -> tuple[Path, str] | None:
+    """Return the planner file that registered the bare ``name``, and how to name it.
 
-    Another process knows such a name only once the file is named there too
-    (``FILE.py:name``): a workflow job is such a process.
+    Another process (a workflow job) knows such a name only once the file is named there
+    too: the reference is ``FILE.py:name`` with the file's path relative to ``start``.
+    None for a name no planner file registered in this process, or one given with its file.
+
+    >>> file_reference("nf") is None
+    True
     """
-    return _FILE_OF.get(name)
+    file = _FILE_OF.get(name)
+    if file is None or ".py:" in name:
+        return None
+    return file, f"{os.path.relpath(file, Path(start).resolve())}:{name}"
 
 
 def _entry_points() -> dict[str, metadata.EntryPoint]:
